@@ -1,0 +1,103 @@
+//! fmu-build: writes modelDescription/<Model>.xml from the models' declarations, builds the
+//! release cdylibs and packages dist/<Model>.fmu.
+//!
+//! Usage: `cargo run --release -p fmu-build [-- --check] [--out DIR]`
+//! - no argument: write the model descriptions, build, package;
+//! - `--check`: only compare modelDescription/*.xml with what the code generates (exit 1 on a
+//!   difference).
+
+mod zip;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+use uuv_fmi::models::{FmuInfo, FMUS};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("fmu-build lives in the workspace").to_path_buf()
+}
+
+fn check_descriptions(root: &Path) -> Result<(), String> {
+    let mut stale = Vec::new();
+    for fmu in FMUS {
+        let path = root.join("modelDescription").join(format!("{}.xml", fmu.name));
+        let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
+        if on_disk != (fmu.model_description)() {
+            stale.push(path.display().to_string());
+        }
+    }
+    if stale.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("out of date (run `cargo run -p fmu-build`): {}", stale.join(", ")))
+    }
+}
+
+fn write_descriptions(root: &Path) -> Result<(), String> {
+    let dir = root.join("modelDescription");
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    for fmu in FMUS {
+        let path = dir.join(format!("{}.xml", fmu.name));
+        std::fs::write(&path, (fmu.model_description)()).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn build(root: &Path) -> Result<PathBuf, String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut cmd = Command::new(cargo);
+    cmd.current_dir(root).args(["build", "--release"]);
+    for fmu in FMUS {
+        cmd.args(["-p", fmu.crate_name]);
+    }
+    let status = cmd.status().map_err(|e| format!("cannot run cargo: {e}"))?;
+    if !status.success() {
+        return Err("cargo build of the FMU binaries failed".into());
+    }
+    let target = std::env::var("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|_| root.join("target"));
+    Ok(target.join("release"))
+}
+
+fn package(root: &Path, out: &Path, release: &Path, fmu: &FmuInfo) -> Result<PathBuf, String> {
+    let lib = release.join(format!("lib{}.so", fmu.crate_name));
+    let binary = std::fs::read(&lib).map_err(|e| format!("{}: {e}", lib.display()))?;
+    let xml = std::fs::read(root.join("modelDescription").join(format!("{}.xml", fmu.name))).map_err(|e| e.to_string())?;
+    let files = vec![
+        ("modelDescription.xml".to_string(), xml),
+        (format!("binaries/linux64/{}.so", fmu.name), binary),
+        ("documentation/index.html".to_string(), (fmu.documentation)().into_bytes()),
+    ];
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let path = out.join(format!("{}.fmu", fmu.name));
+    std::fs::write(&path, zip::write(&files)).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(path)
+}
+
+fn run() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let root = root();
+    if args.iter().any(|a| a == "--check") {
+        return check_descriptions(&root);
+    }
+    let out = match args.iter().position(|a| a == "--out") {
+        Some(i) => PathBuf::from(args.get(i + 1).ok_or("--out needs a directory")?),
+        None => root.join("dist"),
+    };
+    write_descriptions(&root)?;
+    let release = build(&root)?;
+    for fmu in FMUS {
+        let path = package(&root, &out, &release, fmu)?;
+        println!("{}", path.display());
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("fmu-build: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

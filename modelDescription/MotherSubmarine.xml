@@ -1,0 +1,89 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="MotherSubmarine" guid="{c5edde2c-f8aa-df97-4e55-905c86e1716f}" description="The manoeuvring mother submarine of Xu, Wang, Zhang (2015), eq. (41): position and heading of the target" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="MotherSubmarine" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+    </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logStatusWarning" description="Messages that come with status fmi2Warning"/>
+    <Category name="logStatusDiscard" description="Messages that come with status fmi2Discard (a step the model could not complete)"/>
+    <Category name="logStatusError" description="Messages that come with status fmi2Error (refused calls and arguments, model failures)"/>
+    <Category name="logStatusFatal" description="Messages that come with status fmi2Fatal (a caught internal panic)"/>
+    <Category name="logCalls" description="Debug: every FMI function call"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="300.0" stepSize="0.01"/>
+  <ModelVariables>
+    <ScalarVariable name="A_x" valueReference="0" description="Amplitude of the x motion, eq. (41)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="100.0" unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="w_x" valueReference="1" description="Angular frequency of the x motion, eq. (41)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="0.02" unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="phi_x" valueReference="2" description="Phase of the x motion (0 in the paper)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="0.0" unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="x_0" valueReference="3" description="Offset of the x motion (0 in the paper)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="0.0" unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="A_y" valueReference="4" description="Amplitude of the y motion, eq. (41)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="50.0" unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="w_y" valueReference="5" description="Angular frequency of the y motion, eq. (41)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="0.04" unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="phi_y" valueReference="6" description="Phase of the y motion (0 in the paper)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="0.0" unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="y_0" valueReference="7" description="Offset of the y motion (0 in the paper)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="0.0" unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="h_max" valueReference="8" description="Largest internal step for unwrapping the heading (the heading may turn less than pi per step)" causality="parameter" variability="fixed" initial="exact">
+      <Real start="0.1" unit="s" min="1e-6"/>
+    </ScalarVariable>
+    <ScalarVariable name="x" valueReference="9" description="Position x_r = x_0 + A_x sin(w_x t + phi_x), eq. (41)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="y" valueReference="10" description="Position y_r = y_0 + A_y sin(w_y t + phi_y), eq. (41)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="psi" valueReference="11" description="Heading psi_r: the course angle atan2(y_r', x_r'), continuous (no jump at +-pi)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="U" valueReference="12" description="Diagnostic only, not for the controller: true speed sqrt(x_r'^2 + y_r'^2)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="r" valueReference="13" description="Diagnostic only, not for the controller: true yaw rate psi_r'" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="10" dependencies=""/>
+      <Unknown index="11" dependencies=""/>
+      <Unknown index="12" dependencies=""/>
+      <Unknown index="13" dependencies=""/>
+      <Unknown index="14" dependencies=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="10" dependencies="1 2 3 4"/>
+      <Unknown index="11" dependencies="5 6 7 8"/>
+      <Unknown index="12" dependencies="1 2 3 5 6 7"/>
+      <Unknown index="13" dependencies="1 2 3 5 6 7"/>
+      <Unknown index="14" dependencies="1 2 3 5 6 7"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

@@ -1,0 +1,218 @@
+//! The small interface a model implements to become an FMI 2.0 co-simulation slave.
+
+use super::variable::Variable;
+
+/// The values of all of a model's variables, indexed by value reference.
+///
+/// Integers and Booleans are held as `f64` too (exact for every `i32`; Booleans as 0 or 1),
+/// so that one flat store, copied whole for an FMU state, serves every type.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Values(Vec<f64>);
+
+impl Values {
+    /// The start values of a declaration.
+    pub fn start(vars: &[Variable]) -> Self {
+        Values(vars.iter().map(|v| v.start).collect())
+    }
+
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    pub fn as_slice(&self) -> &[f64] {
+        &self.0
+    }
+
+    pub fn as_mut_slice(&mut self) -> &mut [f64] {
+        &mut self.0
+    }
+
+    #[inline]
+    pub fn get(&self, idx: usize) -> f64 {
+        self.0[idx]
+    }
+
+    #[inline]
+    pub fn set(&mut self, idx: usize, value: f64) {
+        self.0[idx] = value;
+    }
+
+    #[inline]
+    pub fn get_bool(&self, idx: usize) -> bool {
+        self.0[idx] != 0.0
+    }
+
+    #[inline]
+    pub fn get_int(&self, idx: usize) -> i32 {
+        self.0[idx] as i32
+    }
+}
+
+/// How a model step (or initialisation) can fail.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ModelError {
+    /// The step could not be completed; the model stopped at `last_successful_time` and its
+    /// state is the last good one (FMI: fmi2Discard, the master may retry with a smaller step).
+    Discard { message: String, last_successful_time: f64 },
+    /// The model cannot go on (FMI: fmi2Error).
+    Error(String),
+}
+
+impl ModelError {
+    pub fn message(&self) -> &str {
+        match self {
+            ModelError::Discard { message, .. } => message,
+            ModelError::Error(message) => message,
+        }
+    }
+}
+
+/// The text a model returns when a value it computed is not finite.
+pub fn check_finite(what: &str, value: f64, t: f64) -> Result<f64, ModelError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(ModelError::Error(format!("{what} became {value} at t = {t}")))
+    }
+}
+
+/// A model, free of any FMI detail: its variables, its start, its step and its state.
+///
+/// The FMI layer owns the [`Values`] (every variable, indexed by value reference) and passes
+/// them in; the model keeps whatever internal state it needs in `Self`.
+pub trait Model: Clone + Send + 'static {
+    /// `modelName` and `modelIdentifier` (the binary is `<MODEL_NAME>.so`).
+    const MODEL_NAME: &'static str;
+    /// One sentence for the model description.
+    const DESCRIPTION: &'static str;
+    /// The model's version, written into the model description (part of its GUID).
+    const VERSION: &'static str;
+    /// The default experiment: start, stop, step size.
+    const DEFAULT_EXPERIMENT: (f64, f64, f64);
+    /// An HTML fragment for documentation/index.html: what the model is, its equations.
+    const DOCUMENTATION_HTML: &'static str = "";
+
+    /// The declaration, in value-reference order.
+    fn variables() -> &'static [Variable];
+
+    /// A model in its start state (before parameters are applied).
+    fn new() -> Self;
+
+    /// Compute the internal state and every output at `t0` from the parameters and inputs in
+    /// `values`. Called in Initialization Mode (possibly more than once) and when it ends.
+    fn initialize(&mut self, values: &mut Values, t0: f64) -> Result<(), ModelError>;
+
+    /// Advance from `t` to `t + h` with the inputs in `values` held, and write the outputs.
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), ModelError>;
+
+    /// Recompute outputs with direct feed-through after inputs were set between steps.
+    /// Models whose outputs have no direct feed-through keep the default.
+    fn refresh_outputs(&mut self, _values: &mut Values, _t: f64) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    /// Write the internal state (everything beyond `values`) for a serialised FMU state.
+    fn save(&self, out: &mut StateWriter);
+
+    /// Read back what [`Model::save`] wrote.
+    fn load(&mut self, input: &mut StateReader) -> Result<(), String>;
+}
+
+/// Little-endian writer for serialised FMU states.
+#[derive(Default)]
+pub struct StateWriter {
+    pub(crate) bytes: Vec<u8>,
+}
+
+impl StateWriter {
+    pub fn f64(&mut self, x: f64) {
+        self.bytes.extend_from_slice(&x.to_le_bytes());
+    }
+    pub fn u64(&mut self, x: u64) {
+        self.bytes.extend_from_slice(&x.to_le_bytes());
+    }
+    pub fn i64(&mut self, x: i64) {
+        self.bytes.extend_from_slice(&x.to_le_bytes());
+    }
+    pub fn bool(&mut self, x: bool) {
+        self.bytes.push(x as u8);
+    }
+    pub fn f64s(&mut self, xs: &[f64]) {
+        self.u64(xs.len() as u64);
+        for &x in xs {
+            self.f64(x);
+        }
+    }
+    pub fn bytes(&mut self, b: &[u8]) {
+        self.u64(b.len() as u64);
+        self.bytes.extend_from_slice(b);
+    }
+}
+
+/// Reader matching [`StateWriter`]; every read checks the length left.
+pub struct StateReader<'a> {
+    bytes: &'a [u8],
+}
+
+impl<'a> StateReader<'a> {
+    pub fn new(bytes: &'a [u8]) -> Self {
+        StateReader { bytes }
+    }
+
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        if self.bytes.len() < n {
+            return Err(format!("the serialised state ends early (wanted {n} more bytes, {} left)", self.bytes.len()));
+        }
+        let (head, tail) = self.bytes.split_at(n);
+        self.bytes = tail;
+        Ok(head)
+    }
+
+    pub fn u64(&mut self) -> Result<u64, String> {
+        let b = self.take(8)?;
+        Ok(u64::from_le_bytes(b.try_into().map_err(|_| "short read")?))
+    }
+    pub fn i64(&mut self) -> Result<i64, String> {
+        Ok(self.u64()? as i64)
+    }
+    pub fn f64(&mut self) -> Result<f64, String> {
+        Ok(f64::from_bits(self.u64()?))
+    }
+    pub fn bool(&mut self) -> Result<bool, String> {
+        match self.take(1)?[0] {
+            0 => Ok(false),
+            1 => Ok(true),
+            b => Err(format!("the serialised state holds {b} where a boolean belongs")),
+        }
+    }
+    /// Reads a length-prefixed list of `f64` into `out`, which must have exactly that length.
+    pub fn f64s_into(&mut self, out: &mut [f64]) -> Result<(), String> {
+        let n = self.u64()? as usize;
+        if n != out.len() {
+            return Err(format!("the serialised state has {n} values where {} belong", out.len()));
+        }
+        for x in out.iter_mut() {
+            *x = self.f64()?;
+        }
+        Ok(())
+    }
+    pub fn bytes(&mut self) -> Result<&'a [u8], String> {
+        let n = self.u64()? as usize;
+        self.take(n)
+    }
+    pub fn remaining(&self) -> usize {
+        self.bytes.len()
+    }
+}
+
+/// The number of equal internal steps of at most `h_max` that cover `h`.
+pub fn substeps(h: f64, h_max: f64) -> (usize, f64) {
+    let n = (h / h_max).ceil().max(1.0);
+    // A comm step a hair above a multiple of h_max must not cost an extra step.
+    let n = if n > 1.0 && (h / (n - 1.0) - h_max) <= 1e-12 * h_max { n - 1.0 } else { n };
+    (n as usize, h / n)
+}

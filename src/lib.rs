@@ -1,0 +1,11 @@
+//! FMI 2.0 co-simulation FMUs for Xu, Wang, Zhang (2015), "Trajectory tracking control of an
+//! underactuated unmanned underwater vehicle synchronously following mother submarine without
+//! velocity measurement", Advances in Mechanical Engineering 7(7).
+//!
+//! - [`fmi2`]: the generic FMI 2.0 Co-Simulation layer (knows nothing of vehicles);
+//! - [`models`]: the models, plain Rust, testable without FMI;
+//! - [`gnc`]: shared guidance/navigation helpers.
+
+pub mod fmi2;
+pub mod gnc;
+pub mod models;

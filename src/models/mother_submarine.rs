@@ -1,0 +1,264 @@
+//! The mother submarine of the paper's simulation: the manoeuvring target, eq. (41),
+//! x_r(t) = A_x sin(w_x t), y_r(t) = A_y sin(w_y t) (an "N"-like figure), with offsets and
+//! phases added so that a scenario can move or shift it.
+//!
+//! Heading is the course angle psi_r = atan2(y_r', x_r'), kept continuous through ±pi by
+//! unwrapping on internal steps of at most `h_max`. The true speed and yaw rate are outputs
+//! for diagnostics and plots only: the paper's controller must never need them.
+
+use crate::fmi2::{Model, ModelError, StateReader, StateWriter, Values, Variable};
+use crate::gnc::unwrap_towards;
+use crate::variables;
+
+variables! {
+    /// The variables of [`MotherSubmarine`]; discriminants are the value references.
+    pub enum V {
+        A_x = Variable::real("Amplitude of the x motion, eq. (41)").parameter(100.0).tunable().unit("m"),
+        w_x = Variable::real("Angular frequency of the x motion, eq. (41)").parameter(0.02).tunable().unit("rad/s"),
+        phi_x = Variable::real("Phase of the x motion (0 in the paper)").parameter(0.0).tunable().unit("rad"),
+        x_0 = Variable::real("Offset of the x motion (0 in the paper)").parameter(0.0).tunable().unit("m"),
+        A_y = Variable::real("Amplitude of the y motion, eq. (41)").parameter(50.0).tunable().unit("m"),
+        w_y = Variable::real("Angular frequency of the y motion, eq. (41)").parameter(0.04).tunable().unit("rad/s"),
+        phi_y = Variable::real("Phase of the y motion (0 in the paper)").parameter(0.0).tunable().unit("rad"),
+        y_0 = Variable::real("Offset of the y motion (0 in the paper)").parameter(0.0).tunable().unit("m"),
+        h_max = Variable::real("Largest internal step for unwrapping the heading (the heading may turn less than pi per step)")
+            .parameter(0.1).unit("s").min(1e-6),
+        x = Variable::real("Position x_r = x_0 + A_x sin(w_x t + phi_x), eq. (41)")
+            .output().unit("m").initial_depends_on(&[V::A_x.vr(), V::w_x.vr(), V::phi_x.vr(), V::x_0.vr()]),
+        y = Variable::real("Position y_r = y_0 + A_y sin(w_y t + phi_y), eq. (41)")
+            .output().unit("m").initial_depends_on(&[V::A_y.vr(), V::w_y.vr(), V::phi_y.vr(), V::y_0.vr()]),
+        psi = Variable::real("Heading psi_r: the course angle atan2(y_r', x_r'), continuous (no jump at +-pi)")
+            .output().unit("rad").initial_depends_on(HEADING_KNOWNS),
+        U = Variable::real("Diagnostic only, not for the controller: true speed sqrt(x_r'^2 + y_r'^2)")
+            .output().unit("m/s").initial_depends_on(HEADING_KNOWNS),
+        r = Variable::real("Diagnostic only, not for the controller: true yaw rate psi_r'")
+            .output().unit("rad/s").initial_depends_on(HEADING_KNOWNS),
+    }
+}
+
+const HEADING_KNOWNS: &[u32] = &[V::A_x.vr(), V::w_x.vr(), V::phi_x.vr(), V::A_y.vr(), V::w_y.vr(), V::phi_y.vr()];
+
+/// Below this speed the course angle is undefined and the heading is held.
+const U_MIN: f64 = 1e-12;
+
+/// Eq. (41) with offsets and phases.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Trajectory {
+    pub a_x: f64,
+    pub w_x: f64,
+    pub phi_x: f64,
+    pub x_0: f64,
+    pub a_y: f64,
+    pub w_y: f64,
+    pub phi_y: f64,
+    pub y_0: f64,
+}
+
+/// Position, velocity and acceleration of the target at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kinematics {
+    pub x: f64,
+    pub y: f64,
+    pub x_dot: f64,
+    pub y_dot: f64,
+    pub x_ddot: f64,
+    pub y_ddot: f64,
+}
+
+impl Kinematics {
+    pub fn speed(&self) -> f64 {
+        self.x_dot.hypot(self.y_dot)
+    }
+
+    /// psi' = (x' y'' - y' x'') / U^2, the rate of the course angle.
+    pub fn yaw_rate(&self) -> f64 {
+        let u2 = self.x_dot * self.x_dot + self.y_dot * self.y_dot;
+        if u2.sqrt() < U_MIN {
+            0.0
+        } else {
+            (self.x_dot * self.y_ddot - self.y_dot * self.x_ddot) / u2
+        }
+    }
+}
+
+impl Trajectory {
+    fn from_values(v: &Values) -> Self {
+        Trajectory {
+            a_x: v.get(V::A_x.idx()),
+            w_x: v.get(V::w_x.idx()),
+            phi_x: v.get(V::phi_x.idx()),
+            x_0: v.get(V::x_0.idx()),
+            a_y: v.get(V::A_y.idx()),
+            w_y: v.get(V::w_y.idx()),
+            phi_y: v.get(V::phi_y.idx()),
+            y_0: v.get(V::y_0.idx()),
+        }
+    }
+
+    /// Eq. (41) and its first two derivatives.
+    pub fn at(&self, t: f64) -> Kinematics {
+        let (sx, cx) = (self.w_x * t + self.phi_x).sin_cos();
+        let (sy, cy) = (self.w_y * t + self.phi_y).sin_cos();
+        Kinematics {
+            x: self.x_0 + self.a_x * sx,
+            y: self.y_0 + self.a_y * sy,
+            x_dot: self.a_x * self.w_x * cx,
+            y_dot: self.a_y * self.w_y * cy,
+            x_ddot: -self.a_x * self.w_x * self.w_x * sx,
+            y_ddot: -self.a_y * self.w_y * self.w_y * sy,
+        }
+    }
+}
+
+/// The internal state: the heading's last value (which fixes its branch).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotherSubmarine {
+    psi: f64,
+}
+
+impl MotherSubmarine {
+    /// Moves the heading to time `t` along the branch nearest to its last value.
+    fn track_heading(&mut self, k: &Kinematics) {
+        if k.speed() >= U_MIN {
+            self.psi = unwrap_towards(k.y_dot, k.x_dot, self.psi).0;
+        }
+    }
+
+    fn write_outputs(&self, values: &mut Values, k: &Kinematics) {
+        values.set(V::x.idx(), k.x);
+        values.set(V::y.idx(), k.y);
+        values.set(V::psi.idx(), self.psi);
+        values.set(V::U.idx(), k.speed());
+        values.set(V::r.idx(), k.yaw_rate());
+    }
+}
+
+impl Model for MotherSubmarine {
+    const MODEL_NAME: &'static str = "MotherSubmarine";
+    const DESCRIPTION: &'static str =
+        "The manoeuvring mother submarine of Xu, Wang, Zhang (2015), eq. (41): position and heading of the target";
+    const VERSION: &'static str = "1.0.0";
+    const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 300.0, 0.01);
+    const DOCUMENTATION_HTML: &'static str = "<h2>Model</h2>\n\
+<p>The target of the paper's simulation (Xu, Wang, Zhang, Advances in Mechanical Engineering 7(7), 2015, eq. (41)), \
+with offsets and phases added:</p>\n\
+<pre>x_r(t) = x_0 + A_x sin(w_x t + phi_x)\ny_r(t) = y_0 + A_y sin(w_y t + phi_y)\npsi_r(t) = atan2(y_r'(t), x_r'(t))   (continuous)</pre>\n\
+<p>The defaults are the paper's: A_x = 100 m, w_x = 0.02 rad/s, A_y = 50 m, w_y = 0.04 rad/s. The heading is the course \
+angle, unwrapped on internal steps of at most h_max so that it never jumps at &plusmn;pi; where the speed is zero it is held. \
+U and r (true speed and yaw rate) are diagnostic outputs for plots: the controller of the paper works from x, y and psi only.</p>\n\
+<h2>Connecting it</h2>\n<p>Connect x, y, psi to the controller's x_r, y_r, psi_r. The outputs at a communication point are exact \
+(closed form), so any communication step works; a step may be as long as you like.</p>";
+
+    fn variables() -> &'static [Variable] {
+        V::ALL
+    }
+
+    fn new() -> Self {
+        MotherSubmarine { psi: 0.0 }
+    }
+
+    fn initialize(&mut self, values: &mut Values, t0: f64) -> Result<(), ModelError> {
+        let k = Trajectory::from_values(values).at(t0);
+        self.psi = if k.speed() >= U_MIN { k.y_dot.atan2(k.x_dot) } else { 0.0 };
+        self.write_outputs(values, &k);
+        Ok(())
+    }
+
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
+        let traj = Trajectory::from_values(values);
+        let (n, dt) = crate::fmi2::substeps(h, values.get(V::h_max.idx()));
+        for i in 1..n {
+            self.track_heading(&traj.at(t + i as f64 * dt));
+        }
+        let k = traj.at(t + h);
+        self.track_heading(&k);
+        self.write_outputs(values, &k);
+        Ok(())
+    }
+
+    fn save(&self, out: &mut StateWriter) {
+        out.f64(self.psi);
+    }
+
+    fn load(&mut self, input: &mut StateReader) -> Result<(), String> {
+        self.psi = input.f64()?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    fn values() -> Values {
+        Values::start(V::ALL)
+    }
+
+    #[test]
+    fn follows_eq_41() {
+        let mut m = MotherSubmarine::new();
+        let mut v = values();
+        m.initialize(&mut v, 0.0).unwrap();
+        let mut t = 0.0;
+        for _ in 0..3000 {
+            m.do_step(&mut v, t, 0.1).unwrap();
+            t += 0.1;
+            assert!((v.get(V::x.idx()) - 100.0 * (0.02 * t).sin()).abs() < 1e-12);
+            assert!((v.get(V::y.idx()) - 50.0 * (0.04 * t).sin()).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn heading_is_continuous_on_a_circle() {
+        // A circle of radius 10 m at 1 rad/s: the heading grows without bound, no jumps.
+        let mut v = values();
+        for (var, x) in [(V::A_x, 10.0), (V::w_x, 1.0), (V::phi_x, PI / 2.0), (V::A_y, 10.0), (V::w_y, 1.0), (V::phi_y, 0.0)] {
+            v.set(var.idx(), x);
+        }
+        let mut m = MotherSubmarine::new();
+        m.initialize(&mut v, 0.0).unwrap();
+        let psi0 = v.get(V::psi.idx());
+        let mut t = 0.0;
+        let mut prev = psi0;
+        for _ in 0..200 {
+            m.do_step(&mut v, t, 0.5).unwrap();
+            t += 0.5;
+            let psi = v.get(V::psi.idx());
+            assert!((psi - prev - 0.5).abs() < 1e-9, "heading jumped: {prev} -> {psi}");
+            assert!((v.get(V::r.idx()) - 1.0).abs() < 1e-12);
+            assert!((v.get(V::U.idx()) - 10.0).abs() < 1e-12);
+            prev = psi;
+        }
+        assert!((prev - psi0 - 100.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn heading_does_not_depend_on_the_communication_step() {
+        let run = |h: f64, n: usize| {
+            let mut v = values();
+            let mut m = MotherSubmarine::new();
+            m.initialize(&mut v, 0.0).unwrap();
+            for i in 0..n {
+                m.do_step(&mut v, i as f64 * h, h).unwrap();
+            }
+            v.get(V::psi.idx())
+        };
+        let a = run(0.01, 30000);
+        let b = run(5.0, 60);
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    }
+
+    #[test]
+    fn stationary_target_holds_its_heading() {
+        let mut v = values();
+        v.set(V::A_x.idx(), 0.0);
+        v.set(V::A_y.idx(), 0.0);
+        let mut m = MotherSubmarine::new();
+        m.initialize(&mut v, 0.0).unwrap();
+        m.do_step(&mut v, 0.0, 1.0).unwrap();
+        assert_eq!(v.get(V::psi.idx()), 0.0);
+        assert_eq!(v.get(V::r.idx()), 0.0);
+        assert_eq!(v.get(V::U.idx()), 0.0);
+    }
+}
