@@ -28,11 +28,32 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// Keeps the default panic hook from writing to stderr: a caught panic is reported through
-/// the importer's logger instead. The hook belongs to this library's own copy of std.
+thread_local! {
+    /// Set while this thread runs inside an FMI entry point.
+    static IN_FMI_CALL: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Keeps a panic inside an FMI call from writing to stderr: it is caught and reported through
+/// the importer's logger instead. Panics elsewhere (a Rust host that links this library) still
+/// reach the previous hook. The hook belongs to this library's own copy of std.
 fn silence_panics() {
     static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| std::panic::set_hook(Box::new(|_| {})));
+    ONCE.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !IN_FMI_CALL.with(|c| c.get()) {
+                previous(info)
+            }
+        }))
+    });
+}
+
+/// `catch_unwind`, with the panic hook told that a panic here is caught and logged.
+fn guarded<R>(f: impl FnOnce() -> R) -> std::thread::Result<R> {
+    let outer = IN_FMI_CALL.with(|c| c.replace(true));
+    let result = catch_unwind(AssertUnwindSafe(f));
+    IN_FMI_CALL.with(|c| c.set(outer));
+    result
 }
 
 /// Runs `f` on the instance behind `c` after the state check; catches panics.
@@ -52,7 +73,7 @@ unsafe fn with_instance<M: Model>(
         inst.debug(&format!("{} (state {:?})", call.name, inst.state()));
     }
     let inst_ptr: *mut Instance<M> = inst;
-    match catch_unwind(AssertUnwindSafe(|| f(&mut *inst_ptr))) {
+    match guarded(|| f(&mut *inst_ptr)) {
         Ok(status) => status,
         Err(payload) => (*inst_ptr).fatal(call, &format!("internal error (caught panic): {}", panic_text(&*payload))),
     }
@@ -104,7 +125,7 @@ pub unsafe fn instantiate<M: Model>(
     logging_on: Fmi2Boolean,
 ) -> Fmi2Component {
     silence_panics();
-    let result = catch_unwind(AssertUnwindSafe(|| {
+    let result = guarded(|| {
         let functions = functions.as_ref()?;
         let refuse = |message: &str| {
             let name = if instance_name.is_null() { c"?".as_ptr() } else { instance_name };
@@ -135,18 +156,18 @@ pub unsafe fn instantiate<M: Model>(
         let inst = Instance::<M>::new(name, own_guid, functions, logging_on != FMI2_FALSE);
         inst.debug("fmi2Instantiate");
         Some(Box::into_raw(Box::new(inst)) as Fmi2Component)
-    }));
+    });
     result.ok().flatten().unwrap_or(ptr::null_mut())
 }
 
 pub unsafe fn free_instance<M: Model>(c: Fmi2Component) {
-    let _ = catch_unwind(AssertUnwindSafe(|| {
+    let _ = guarded(|| {
         if let Some(inst) = Instance::<M>::from_ptr(c) {
             inst.debug("fmi2FreeInstance");
             inst.invalidate();
             drop(Box::from_raw(inst as *mut Instance<M>));
         }
-    }));
+    });
 }
 
 pub unsafe fn set_debug_logging<M: Model>(
@@ -372,7 +393,7 @@ pub unsafe fn set_string<M: Model>(c: Fmi2Component, vr: *const Fmi2ValueReferen
 
 fn no_string<M: Model>(vr: Fmi2ValueReference) -> String {
     match M::variables().get(vr as usize) {
-        Some(var) => format!("value reference {vr} ({}) is a {}, not a String", var.name, var.ty.name()),
+        Some(var) => format!("value reference {vr} ({}) has type {}, not String", var.name, var.ty.name()),
         None => format!("unknown value reference {vr}: {} has no String variables", M::MODEL_NAME),
     }
 }
@@ -557,7 +578,11 @@ pub unsafe fn do_step<M: Model>(
             }
         }
         let core = &mut inst.core;
+        inst.before_step.as_mut_slice().copy_from_slice(core.values.as_slice());
         let result = core.model.do_step(&mut core.values, now, h).and_then(|()| check_outputs::<M>(&core.values));
+        if result.is_err() {
+            core.values.as_mut_slice().copy_from_slice(inst.before_step.as_slice());
+        }
         match result {
             Ok(()) => {
                 core.clock.advance(h);

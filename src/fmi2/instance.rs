@@ -162,6 +162,9 @@ pub struct Instance<M: Model> {
     logger: Logger,
     pub(crate) log: LogFilter,
     pub(crate) core: Core<M>,
+    /// The values before the step under way: a failed step puts them back, so outputs are
+    /// never left holding what a failed step wrote (allocated once, so a step allocates nothing).
+    pub(crate) before_step: Values,
 }
 
 /// An FMU state as handed to the importer (an opaque pointer to this).
@@ -196,6 +199,7 @@ impl<M: Model> Instance<M> {
             logger: Logger::new(functions),
             log: LogFilter::new(logging_on),
             core: Core::fresh(),
+            before_step: Values::start(M::variables()),
         }
     }
 
@@ -251,7 +255,7 @@ impl<M: Model> Instance<M> {
             .get(vr as usize)
             .ok_or_else(|| format!("unknown value reference {vr} (this model has 0..{})", vars.len()))?;
         if var.ty != ty {
-            return Err(format!("value reference {vr} ({}) is a {}, not a {}", var.name, var.ty.name(), ty.name()));
+            return Err(format!("value reference {vr} ({}) has type {}, not {}", var.name, var.ty.name(), ty.name()));
         }
         Ok(var)
     }

@@ -1,0 +1,787 @@
+//! A conformance suite for FMI 2.0 co-simulation binaries, shared by tests/c_abi.rs (the built
+//! .so files, loaded with dlopen) and tests/conformance.rs (a probe model in this process).
+//! It calls every function through C function pointers, in every state it can reach.
+#![allow(dead_code)]
+
+use std::ffi::{c_void, CStr, CString};
+use std::os::raw::c_char;
+use std::ptr::{null, null_mut};
+use std::sync::Mutex;
+
+use uuv_fmi::fmi2::types::*;
+use uuv_fmi::fmi2::{Causality, State, VarType, Variability, Variable, CALLS};
+
+pub type Vr = Fmi2ValueReference;
+
+/// The 34 functions of the FMI 2.0 co-simulation API, as C function pointers.
+#[derive(Clone, Copy)]
+pub struct Api {
+    pub get_types_platform: unsafe extern "C" fn() -> *const c_char,
+    pub get_version: unsafe extern "C" fn() -> *const c_char,
+    pub set_debug_logging: unsafe extern "C" fn(Fmi2Component, Fmi2Boolean, usize, *const Fmi2String) -> Fmi2Status,
+    pub instantiate: unsafe extern "C" fn(
+        Fmi2String,
+        Fmi2Type,
+        Fmi2String,
+        Fmi2String,
+        *const Fmi2CallbackFunctions,
+        Fmi2Boolean,
+        Fmi2Boolean,
+    ) -> Fmi2Component,
+    pub free_instance: unsafe extern "C" fn(Fmi2Component),
+    pub setup_experiment: unsafe extern "C" fn(Fmi2Component, Fmi2Boolean, f64, f64, Fmi2Boolean, f64) -> Fmi2Status,
+    pub enter_initialization_mode: unsafe extern "C" fn(Fmi2Component) -> Fmi2Status,
+    pub exit_initialization_mode: unsafe extern "C" fn(Fmi2Component) -> Fmi2Status,
+    pub terminate: unsafe extern "C" fn(Fmi2Component) -> Fmi2Status,
+    pub reset: unsafe extern "C" fn(Fmi2Component) -> Fmi2Status,
+    pub get_real: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *mut f64) -> Fmi2Status,
+    pub get_integer: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *mut Fmi2Integer) -> Fmi2Status,
+    pub get_boolean: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *mut Fmi2Boolean) -> Fmi2Status,
+    pub get_string: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *mut Fmi2String) -> Fmi2Status,
+    pub set_real: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *const f64) -> Fmi2Status,
+    pub set_integer: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *const Fmi2Integer) -> Fmi2Status,
+    pub set_boolean: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *const Fmi2Boolean) -> Fmi2Status,
+    pub set_string: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *const Fmi2String) -> Fmi2Status,
+    pub get_fmu_state: unsafe extern "C" fn(Fmi2Component, *mut Fmi2FmuState) -> Fmi2Status,
+    pub set_fmu_state: unsafe extern "C" fn(Fmi2Component, Fmi2FmuState) -> Fmi2Status,
+    pub free_fmu_state: unsafe extern "C" fn(Fmi2Component, *mut Fmi2FmuState) -> Fmi2Status,
+    pub serialized_fmu_state_size: unsafe extern "C" fn(Fmi2Component, Fmi2FmuState, *mut usize) -> Fmi2Status,
+    pub serialize_fmu_state: unsafe extern "C" fn(Fmi2Component, Fmi2FmuState, *mut Fmi2Byte, usize) -> Fmi2Status,
+    pub deserialize_fmu_state: unsafe extern "C" fn(Fmi2Component, *const Fmi2Byte, usize, *mut Fmi2FmuState) -> Fmi2Status,
+    pub get_directional_derivative:
+        unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *const Vr, usize, *const f64, *mut f64) -> Fmi2Status,
+    pub set_real_input_derivatives:
+        unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *const Fmi2Integer, *const f64) -> Fmi2Status,
+    pub get_real_output_derivatives:
+        unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *const Fmi2Integer, *mut f64) -> Fmi2Status,
+    pub do_step: unsafe extern "C" fn(Fmi2Component, f64, f64, Fmi2Boolean) -> Fmi2Status,
+    pub cancel_step: unsafe extern "C" fn(Fmi2Component) -> Fmi2Status,
+    pub get_status: unsafe extern "C" fn(Fmi2Component, Fmi2StatusKind, *mut Fmi2Status) -> Fmi2Status,
+    pub get_real_status: unsafe extern "C" fn(Fmi2Component, Fmi2StatusKind, *mut f64) -> Fmi2Status,
+    pub get_integer_status: unsafe extern "C" fn(Fmi2Component, Fmi2StatusKind, *mut Fmi2Integer) -> Fmi2Status,
+    pub get_boolean_status: unsafe extern "C" fn(Fmi2Component, Fmi2StatusKind, *mut Fmi2Boolean) -> Fmi2Status,
+    pub get_string_status: unsafe extern "C" fn(Fmi2Component, Fmi2StatusKind, *mut Fmi2String) -> Fmi2Status,
+}
+
+/// The names of all 34 functions, in the order of [`Api`].
+pub const FUNCTION_NAMES: [&str; 34] = [
+    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance",
+    "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset",
+    "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal", "fmi2SetInteger",
+    "fmi2SetBoolean", "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate", "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus",
+    "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+];
+
+/// Fills an [`Api`] from the `#[no_mangle]` functions that `export_fmi2!` put in this crate.
+#[macro_export]
+macro_rules! api_from_exports {
+    () => {
+        common::Api {
+            get_types_platform: fmi2GetTypesPlatform, get_version: fmi2GetVersion,
+            set_debug_logging: fmi2SetDebugLogging, instantiate: fmi2Instantiate, free_instance: fmi2FreeInstance,
+            setup_experiment: fmi2SetupExperiment, enter_initialization_mode: fmi2EnterInitializationMode,
+            exit_initialization_mode: fmi2ExitInitializationMode, terminate: fmi2Terminate, reset: fmi2Reset,
+            get_real: fmi2GetReal, get_integer: fmi2GetInteger, get_boolean: fmi2GetBoolean, get_string: fmi2GetString,
+            set_real: fmi2SetReal, set_integer: fmi2SetInteger, set_boolean: fmi2SetBoolean, set_string: fmi2SetString,
+            get_fmu_state: fmi2GetFMUstate, set_fmu_state: fmi2SetFMUstate, free_fmu_state: fmi2FreeFMUstate,
+            serialized_fmu_state_size: fmi2SerializedFMUstateSize, serialize_fmu_state: fmi2SerializeFMUstate,
+            deserialize_fmu_state: fmi2DeSerializeFMUstate, get_directional_derivative: fmi2GetDirectionalDerivative,
+            set_real_input_derivatives: fmi2SetRealInputDerivatives, get_real_output_derivatives: fmi2GetRealOutputDerivatives,
+            do_step: fmi2DoStep, cancel_step: fmi2CancelStep, get_status: fmi2GetStatus, get_real_status: fmi2GetRealStatus,
+            get_integer_status: fmi2GetIntegerStatus, get_boolean_status: fmi2GetBooleanStatus,
+            get_string_status: fmi2GetStringStatus,
+        }
+    };
+}
+
+impl Api {
+    /// Loads a binary with dlopen and resolves every function; panics naming a missing one.
+    pub fn load(path: &std::path::Path) -> Api {
+        let cpath = CString::new(path.to_str().unwrap()).unwrap();
+        let lib = unsafe { libc::dlopen(cpath.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
+        assert!(!lib.is_null(), "dlopen {} failed: {:?}", path.display(), unsafe { CStr::from_ptr(libc::dlerror()) });
+        let mut ptrs = [null_mut::<c_void>(); 34];
+        for (p, name) in ptrs.iter_mut().zip(FUNCTION_NAMES) {
+            let cname = CString::new(name).unwrap();
+            *p = unsafe { libc::dlsym(lib, cname.as_ptr()) };
+            assert!(!p.is_null(), "{} does not export {name}", path.display());
+        }
+        // SAFETY: the 34 symbols, in the order of the struct's fields, all non-null; each one's
+        // signature is checked against the official headers by tests/signatures.rs.
+        unsafe { std::mem::transmute::<[*mut c_void; 34], Api>(ptrs) }
+    }
+}
+
+/// Messages received by the logger callback.
+#[derive(Default)]
+pub struct Log(pub Mutex<Vec<(Fmi2Status, String, String)>>);
+
+impl Log {
+    pub fn take(&self) -> Vec<(Fmi2Status, String, String)> {
+        std::mem::take(&mut *self.0.lock().unwrap())
+    }
+    pub fn text(&self) -> String {
+        self.take().iter().map(|(s, c, m)| format!("[{s} {c}] {m}\n")).collect()
+    }
+}
+
+/// Not variadic: stable Rust cannot define a variadic function. Our FMUs pass no variadic
+/// arguments, and on x86-64 a variadic call to a non-variadic callee with only fixed arguments
+/// is well defined at the machine level.
+unsafe extern "C" fn record(env: *mut c_void, _name: Fmi2String, status: Fmi2Status, category: Fmi2String, message: Fmi2String) {
+    let log = &*(env as *const Log);
+    let cat = CStr::from_ptr(category).to_string_lossy().into_owned();
+    let msg = CStr::from_ptr(message).to_string_lossy().into_owned();
+    log.0.lock().unwrap().push((status, cat, msg));
+}
+
+pub fn callbacks(log: &Log) -> Fmi2CallbackFunctions {
+    Fmi2CallbackFunctions {
+        // SAFETY: see `record`.
+        logger: Some(unsafe {
+            std::mem::transmute::<
+                unsafe extern "C" fn(*mut c_void, Fmi2String, Fmi2Status, Fmi2String, Fmi2String),
+                unsafe extern "C" fn(*mut c_void, Fmi2String, Fmi2Status, Fmi2String, Fmi2String, ...),
+            >(record)
+        }),
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: log as *const Log as *mut c_void,
+    }
+}
+
+/// What the suite needs to know of the model under test.
+#[derive(Clone, Copy)]
+pub struct Subject {
+    pub api: Api,
+    pub name: &'static str,
+    pub guid: fn() -> String,
+    pub variables: fn() -> &'static [Variable],
+}
+
+/// One instance with its own log.
+pub struct Fmu {
+    pub api: Api,
+    pub c: Fmi2Component,
+    pub log: Box<Log>,
+    _callbacks: Box<Fmi2CallbackFunctions>,
+    pub subject: Subject,
+}
+
+// The suite moves instances between threads on purpose (FMI 2.0 allows it between calls).
+unsafe impl Send for Fmu {}
+
+impl Fmu {
+    pub fn new(s: &Subject) -> Fmu {
+        Self::try_new(s, CoSim::Yes, &(s.guid)(), false).expect("fmi2Instantiate returned null")
+    }
+
+    pub fn try_new(s: &Subject, cosim: CoSim, guid: &str, logging_on: bool) -> Result<Fmu, Vec<(Fmi2Status, String, String)>> {
+        let log = Box::<Log>::default();
+        let cb = Box::new(callbacks(&log));
+        let name = CString::new("instance-under-test").unwrap();
+        let guid = CString::new(guid).unwrap();
+        let ty = if cosim == CoSim::Yes { FMI2_CO_SIMULATION } else { FMI2_MODEL_EXCHANGE };
+        let c = unsafe { (s.api.instantiate)(name.as_ptr(), ty, guid.as_ptr(), null(), &*cb, FMI2_FALSE, logging_on as i32) };
+        if c.is_null() {
+            return Err(log.take());
+        }
+        Ok(Fmu { api: s.api, c, log, _callbacks: cb, subject: *s })
+    }
+
+    pub fn vars(&self) -> &'static [Variable] {
+        (self.subject.variables)()
+    }
+
+    pub fn vr(&self, name: &str) -> Vr {
+        self.vars().iter().position(|v| v.name == name).unwrap_or_else(|| panic!("no variable {name}")) as Vr
+    }
+
+    pub fn setup(&self, start: f64) -> Fmi2Status {
+        unsafe { (self.api.setup_experiment)(self.c, FMI2_FALSE, 0.0, start, FMI2_FALSE, 0.0) }
+    }
+    pub fn enter(&self) -> Fmi2Status {
+        unsafe { (self.api.enter_initialization_mode)(self.c) }
+    }
+    pub fn exit(&self) -> Fmi2Status {
+        unsafe { (self.api.exit_initialization_mode)(self.c) }
+    }
+    /// Instantiated -> StepComplete at t = start.
+    pub fn initialize(&self, start: f64) {
+        assert_eq!(self.setup(start), FMI2_OK, "{}", self.log.text());
+        assert_eq!(self.enter(), FMI2_OK, "{}", self.log.text());
+        assert_eq!(self.exit(), FMI2_OK, "{}", self.log.text());
+    }
+    pub fn step(&self, t: f64, h: f64) -> Fmi2Status {
+        unsafe { (self.api.do_step)(self.c, t, h, FMI2_TRUE) }
+    }
+    pub fn get_reals(&self, vrs: &[Vr]) -> (Fmi2Status, Vec<f64>) {
+        let mut out = vec![f64::NAN; vrs.len()];
+        let s = unsafe { (self.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+    pub fn set_reals(&self, vrs: &[Vr], values: &[f64]) -> Fmi2Status {
+        unsafe { (self.api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+    /// Value references of all Real outputs.
+    pub fn outputs(&self) -> Vec<Vr> {
+        self.vars().iter().enumerate().filter(|(_, v)| v.causality == Causality::Output && v.ty == VarType::Real).map(|(i, _)| i as Vr).collect()
+    }
+    pub fn snapshot(&self) -> Fmi2FmuState {
+        let mut s: Fmi2FmuState = null_mut();
+        assert_eq!(unsafe { (self.api.get_fmu_state)(self.c, &mut s) }, FMI2_OK, "{}", self.log.text());
+        s
+    }
+    pub fn free_snapshot(&self, mut s: Fmi2FmuState) {
+        assert_eq!(unsafe { (self.api.free_fmu_state)(self.c, &mut s) }, FMI2_OK);
+        assert!(s.is_null());
+    }
+    pub fn serialize(&self, s: Fmi2FmuState) -> Vec<u8> {
+        let mut size = 0usize;
+        assert_eq!(unsafe { (self.api.serialized_fmu_state_size)(self.c, s, &mut size) }, FMI2_OK);
+        let mut buf = vec![0u8; size];
+        assert_eq!(unsafe { (self.api.serialize_fmu_state)(self.c, s, buf.as_mut_ptr() as *mut c_char, size) }, FMI2_OK);
+        buf
+    }
+    pub fn deserialize(&self, bytes: &[u8]) -> (Fmi2Status, Fmi2FmuState) {
+        let mut s: Fmi2FmuState = null_mut();
+        let st = unsafe { (self.api.deserialize_fmu_state)(self.c, bytes.as_ptr() as *const c_char, bytes.len(), &mut s) };
+        (st, s)
+    }
+    /// Errors logged so far (and clears the log).
+    pub fn errors(&self) -> Vec<String> {
+        self.log.take().into_iter().filter(|(s, _, _)| *s >= FMI2_DISCARD).map(|(_, _, m)| m).collect()
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        unsafe { (self.api.free_instance)(self.c) }
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum CoSim {
+    Yes,
+    ModelExchange,
+}
+
+/// Drives a fresh instance into `state` with standard calls only; None where standard calls
+/// cannot get there (StepInProgress/StepCanceled never happen; Error, StepFailed and Fatal
+/// need a model that fails, see tests/conformance.rs).
+pub fn drive(s: &Subject, state: State) -> Option<Fmu> {
+    let f = Fmu::new(s);
+    match state {
+        State::Instantiated => {}
+        State::InitializationMode => {
+            assert_eq!(f.setup(0.0), FMI2_OK);
+            assert_eq!(f.enter(), FMI2_OK);
+        }
+        State::StepComplete => {
+            f.initialize(0.0);
+            assert_eq!(f.step(0.0, 0.01), FMI2_OK);
+        }
+        State::Terminated => {
+            f.initialize(0.0);
+            assert_eq!(unsafe { (f.api.terminate)(f.c) }, FMI2_OK);
+        }
+        _ => return None,
+    }
+    Some(f)
+}
+
+/// Calls the function `name` with valid arguments and returns its status. Get/set calls use
+/// nvr = 0, so that this exercises the state table alone.
+pub fn call_valid(f: &Fmu, name: &str) -> Fmi2Status {
+    let a = f.api;
+    let c = f.c;
+    let mut real = 0.0f64;
+    let mut int = 0 as Fmi2Integer;
+    let mut status = 0 as Fmi2Status;
+    let mut string: Fmi2String = null();
+    unsafe {
+        match name {
+            "fmi2SetDebugLogging" => (a.set_debug_logging)(c, FMI2_TRUE, 0, null()),
+            "fmi2SetupExperiment" => (a.setup_experiment)(c, FMI2_FALSE, 0.0, 0.0, FMI2_FALSE, 0.0),
+            "fmi2EnterInitializationMode" => (a.enter_initialization_mode)(c),
+            "fmi2ExitInitializationMode" => (a.exit_initialization_mode)(c),
+            "fmi2Terminate" => (a.terminate)(c),
+            "fmi2Reset" => (a.reset)(c),
+            "fmi2GetReal" => (a.get_real)(c, null(), 0, null_mut()),
+            "fmi2GetInteger" => (a.get_integer)(c, null(), 0, null_mut()),
+            "fmi2GetBoolean" => (a.get_boolean)(c, null(), 0, null_mut()),
+            "fmi2GetString" => (a.get_string)(c, null(), 0, null_mut()),
+            "fmi2SetReal" => (a.set_real)(c, null(), 0, null()),
+            "fmi2SetInteger" => (a.set_integer)(c, null(), 0, null()),
+            "fmi2SetBoolean" => (a.set_boolean)(c, null(), 0, null()),
+            "fmi2SetString" => (a.set_string)(c, null(), 0, null()),
+            "fmi2GetFMUstate" => {
+                let mut s: Fmi2FmuState = null_mut();
+                let st = (a.get_fmu_state)(c, &mut s);
+                if !s.is_null() {
+                    (a.free_fmu_state)(c, &mut s);
+                }
+                st
+            }
+            "fmi2SetFMUstate" | "fmi2SerializedFMUstateSize" | "fmi2SerializeFMUstate" | "fmi2DeSerializeFMUstate" | "fmi2FreeFMUstate" => {
+                // A state taken in the same state of the machine (where that is allowed).
+                let mut s: Fmi2FmuState = null_mut();
+                let got = (a.get_fmu_state)(c, &mut s) == FMI2_OK;
+                let mut size = 0usize;
+                let st = match name {
+                    "fmi2SetFMUstate" => (a.set_fmu_state)(c, s),
+                    "fmi2SerializedFMUstateSize" => (a.serialized_fmu_state_size)(c, s, &mut size),
+                    "fmi2SerializeFMUstate" => {
+                        (a.serialized_fmu_state_size)(c, s, &mut size);
+                        let mut buf = vec![0 as c_char; size.max(1)];
+                        (a.serialize_fmu_state)(c, s, buf.as_mut_ptr(), size)
+                    }
+                    "fmi2DeSerializeFMUstate" => {
+                        (a.serialized_fmu_state_size)(c, s, &mut size);
+                        let mut buf = vec![0 as c_char; size.max(1)];
+                        (a.serialize_fmu_state)(c, s, buf.as_mut_ptr(), size);
+                        let mut t: Fmi2FmuState = null_mut();
+                        let st = (a.deserialize_fmu_state)(c, buf.as_ptr(), size, &mut t);
+                        if !t.is_null() {
+                            (a.free_fmu_state)(c, &mut t);
+                        }
+                        st
+                    }
+                    _ => {
+                        let st = (a.free_fmu_state)(c, &mut s);
+                        s = null_mut();
+                        st
+                    }
+                };
+                if got && !s.is_null() {
+                    (a.free_fmu_state)(c, &mut s);
+                }
+                st
+            }
+            "fmi2GetDirectionalDerivative" => (a.get_directional_derivative)(c, null(), 0, null(), 0, null(), null_mut()),
+            "fmi2SetRealInputDerivatives" => (a.set_real_input_derivatives)(c, null(), 0, null(), null()),
+            "fmi2GetRealOutputDerivatives" => (a.get_real_output_derivatives)(c, null(), 0, null(), null_mut()),
+            "fmi2DoStep" => (a.do_step)(c, current_time(f), 0.01, FMI2_TRUE),
+            "fmi2CancelStep" => (a.cancel_step)(c),
+            "fmi2GetStatus" => (a.get_status)(c, FMI2_DO_STEP_STATUS, &mut status),
+            "fmi2GetRealStatus" => (a.get_real_status)(c, FMI2_LAST_SUCCESSFUL_TIME, &mut real),
+            "fmi2GetIntegerStatus" => (a.get_integer_status)(c, FMI2_PENDING_STATUS, &mut int),
+            "fmi2GetBooleanStatus" => (a.get_boolean_status)(c, FMI2_TERMINATED, &mut int),
+            "fmi2GetStringStatus" => (a.get_string_status)(c, FMI2_PENDING_STATUS, &mut string),
+            other => panic!("no call for {other}"),
+        }
+    }
+}
+
+/// The FMU's time as fmi2GetRealStatus(fmi2LastSuccessfulTime) reports it (0 where unavailable).
+pub fn current_time(f: &Fmu) -> f64 {
+    let mut t = 0.0;
+    unsafe { (f.api.get_real_status)(f.c, FMI2_LAST_SUCCESSFUL_TIME, &mut t) };
+    f.log.take();
+    t
+}
+
+/// What a valid call returns in a state that allows it. Optional functions this FMU does not
+/// provide return fmi2Error; status kinds with no value return fmi2Discard.
+pub fn expected_when_allowed(name: &str) -> Fmi2Status {
+    match name {
+        "fmi2GetDirectionalDerivative" | "fmi2SetRealInputDerivatives" | "fmi2GetRealOutputDerivatives" | "fmi2CancelStep" => FMI2_ERROR,
+        "fmi2GetStatus" | "fmi2GetIntegerStatus" | "fmi2GetStringStatus" => FMI2_DISCARD,
+        _ => FMI2_OK,
+    }
+}
+
+/// Every function in one state: allowed ones give their normal status, the others fmi2Error
+/// with a message naming the function and the state, and leave the instance as it was.
+pub fn check_state_row(s: &Subject, state: State, make: &dyn Fn() -> Option<Fmu>) -> usize {
+    let mut checked = 0;
+    for call in CALLS {
+        let Some(f) = make() else { return 0 };
+        f.log.take();
+        let outputs = f.outputs();
+        let readable = uuv_fmi::fmi2::state::GET_REAL.allows(state);
+        let before = readable.then(|| f.get_reals(&outputs).1);
+        let got = call_valid(&f, call.name);
+        if call.allows(state) {
+            assert_eq!(got, expected_when_allowed(call.name), "{} in {state:?} ({}): {}", call.name, s.name, f.log.text());
+        } else {
+            assert_eq!(got, FMI2_ERROR, "{} in {state:?} must be refused ({})", call.name, s.name);
+            let msgs = f.errors();
+            assert!(
+                msgs.iter().any(|m| m.contains(call.name) && m.contains(&format!("{state:?}"))),
+                "{} in {state:?}: the message must name the function and the state, got {msgs:?}",
+                call.name
+            );
+            // Intact: the same outputs, and the normal next call of this state still works.
+            if let Some(before) = before {
+                let after = f.get_reals(&outputs);
+                assert_eq!(after.0, FMI2_OK);
+                assert_eq!(before.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), after.1.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+            }
+            if state == State::StepComplete {
+                assert_eq!(f.step(current_time(&f), 0.01), FMI2_OK, "{}", f.log.text());
+            }
+            if state == State::Instantiated {
+                f.initialize(0.0);
+            }
+        }
+        checked += 1;
+    }
+    checked
+}
+
+/// Rows for every state that standard calls reach.
+pub fn check_state_table(s: &Subject) {
+    for state in [State::Instantiated, State::InitializationMode, State::StepComplete, State::Terminated] {
+        let n = check_state_row(s, state, &|| drive(s, state));
+        assert_eq!(n, CALLS.len());
+    }
+}
+
+pub fn check_instantiate_refusals(s: &Subject) {
+    let guid = (s.guid)();
+    let bad = Fmu::try_new(s, CoSim::Yes, "{00000000-0000-0000-0000-000000000000}", false).err().expect("a wrong GUID must give null");
+    assert!(bad.iter().any(|(st, _, m)| *st == FMI2_ERROR && m.contains("fmuGUID")), "{bad:?}");
+    let me = Fmu::try_new(s, CoSim::ModelExchange, &guid, false).err().expect("Model Exchange must give null");
+    assert!(me.iter().any(|(st, _, m)| *st == FMI2_ERROR && m.contains("Co-Simulation")), "{me:?}");
+    unsafe {
+        let log = Log::default();
+        let cb = callbacks(&log);
+        let g = CString::new(guid.clone()).unwrap();
+        assert!((s.api.instantiate)(null(), FMI2_CO_SIMULATION, g.as_ptr(), null(), &cb, 0, 0).is_null());
+        assert!(log.text().contains("instanceName"));
+        let n = CString::new("x").unwrap();
+        assert!((s.api.instantiate)(n.as_ptr(), FMI2_CO_SIMULATION, null(), null(), &cb, 0, 0).is_null());
+        assert!(log.text().contains("fmuGUID is null"));
+        assert!((s.api.instantiate)(n.as_ptr(), FMI2_CO_SIMULATION, g.as_ptr(), null(), null(), 0, 0).is_null());
+        // The version functions work without an instance.
+        assert_eq!(CStr::from_ptr((s.api.get_version)()).to_str().unwrap(), "2.0");
+        assert_eq!(CStr::from_ptr((s.api.get_types_platform)()).to_str().unwrap(), "default");
+    }
+}
+
+/// Null component, null arrays, unknown and mistyped references, forbidden sets, non-finite
+/// reals, bad times and step sizes: each refused with fmi2Error and a message, nothing changed.
+pub fn check_bad_arguments(s: &Subject) {
+    let f = Fmu::new(s);
+    let a = f.api;
+    let vars = f.vars();
+    let n = vars.len() as Vr;
+    unsafe {
+        // Null component: every function that takes one.
+        assert_eq!((a.do_step)(null_mut(), 0.0, 0.1, 0), FMI2_ERROR);
+        assert_eq!((a.get_real)(null_mut(), null(), 0, null_mut()), FMI2_ERROR);
+        assert_eq!((a.set_real)(null_mut(), null(), 0, null()), FMI2_ERROR);
+        assert_eq!((a.setup_experiment)(null_mut(), 0, 0.0, 0.0, 0, 0.0), FMI2_ERROR);
+        assert_eq!((a.enter_initialization_mode)(null_mut()), FMI2_ERROR);
+        assert_eq!((a.terminate)(null_mut()), FMI2_ERROR);
+        assert_eq!((a.reset)(null_mut()), FMI2_ERROR);
+        assert_eq!((a.set_debug_logging)(null_mut(), 1, 0, null()), FMI2_ERROR);
+        let mut st: Fmi2FmuState = null_mut();
+        assert_eq!((a.get_fmu_state)(null_mut(), &mut st), FMI2_ERROR);
+        (a.free_instance)(null_mut());
+
+        // setupExperiment arguments.
+        assert_eq!((a.setup_experiment)(f.c, 0, 0.0, f64::NAN, 0, 0.0), FMI2_ERROR);
+        assert_eq!((a.setup_experiment)(f.c, 1, -1.0, 0.0, 0, 0.0), FMI2_ERROR);
+        assert_eq!((a.setup_experiment)(f.c, 0, 0.0, 10.0, 1, 5.0), FMI2_ERROR);
+        assert_eq!(f.errors().len(), 3);
+
+        // Parameters: a real one to play with.
+        let (p, pvar) = vars.iter().enumerate().find(|(_, v)| v.causality == Causality::Parameter && v.ty == VarType::Real).unwrap();
+        let p = p as Vr;
+        let out = f.outputs()[0];
+
+        // Null arrays with nvr > 0.
+        assert_eq!((a.set_real)(f.c, null(), 1, [1.0].as_ptr()), FMI2_ERROR);
+        assert_eq!((a.set_real)(f.c, [p].as_ptr(), 1, null()), FMI2_ERROR);
+        assert!(f.errors().iter().all(|m| m.contains("null")));
+        // Unknown reference, wrong type, non-finite.
+        assert_eq!(f.set_reals(&[n + 7], &[1.0]), FMI2_ERROR);
+        assert!(f.errors()[0].contains("unknown value reference"));
+        assert_eq!((a.set_integer)(f.c, [p].as_ptr(), 1, [1].as_ptr()), FMI2_ERROR);
+        assert!(f.errors()[0].contains("not Integer"));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(f.set_reals(&[p], &[bad]), FMI2_ERROR);
+            assert!(f.errors()[0].contains("not a finite number"));
+        }
+        // All or nothing: a good value before a bad one is not applied.
+        let good = pvar.start + 1.0;
+        assert_eq!(f.set_reals(&[p, p], &[good, f64::NAN]), FMI2_ERROR);
+        f.errors();
+        // Outputs cannot be set before initialisation (no start value).
+        assert_eq!(f.set_reals(&[out], &[1.0]), FMI2_ERROR);
+        assert!(f.errors()[0].contains("cannot be set"));
+
+        f.initialize(0.0);
+        let (_, v) = f.get_reals(&[p]);
+        assert_eq!(v[0], pvar.start, "a refused set must change nothing");
+        // After initialisation: fixed parameters and outputs are frozen; tunables are not.
+        for (i, v) in vars.iter().enumerate() {
+            let settable = v.causality == Causality::Input || (v.causality == Causality::Parameter && v.variability == Variability::Tunable);
+            if v.ty != VarType::Real {
+                continue;
+            }
+            let st = f.set_reals(&[i as Vr], &[v.start]);
+            assert_eq!(st == FMI2_OK, settable, "{} after initialisation: {}", v.name, f.log.text());
+        }
+        f.errors();
+        // Get with null arrays, unknown and mistyped references.
+        assert_eq!((a.get_real)(f.c, null(), 1, [0.0].as_mut_ptr()), FMI2_ERROR);
+        assert_eq!((a.get_real)(f.c, [out].as_ptr(), 1, null_mut()), FMI2_ERROR);
+        assert_eq!(f.get_reals(&[n]).0, FMI2_ERROR);
+        let mut b = 0;
+        assert_eq!((a.get_boolean)(f.c, [out].as_ptr(), 1, &mut b), FMI2_ERROR);
+        let mut sv: Fmi2String = null();
+        assert_eq!((a.get_string)(f.c, [out].as_ptr(), 1, &mut sv), FMI2_ERROR);
+        assert_eq!(f.errors().len(), 5);
+        // Out-parameters of status functions.
+        assert_eq!((a.get_real_status)(f.c, FMI2_LAST_SUCCESSFUL_TIME, null_mut()), FMI2_ERROR);
+        assert_eq!((a.get_fmu_state)(f.c, null_mut()), FMI2_ERROR);
+        assert_eq!((a.set_fmu_state)(f.c, null_mut()), FMI2_ERROR);
+        let mut bogus_state = [0u64; 64];
+        assert_eq!((a.set_fmu_state)(f.c, bogus_state.as_mut_ptr() as Fmi2FmuState), FMI2_ERROR);
+        f.errors();
+
+        // Step size and communication point.
+        for h in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+            assert_eq!(f.step(0.0, h), FMI2_ERROR, "h = {h}");
+            assert!(f.errors()[0].contains("communicationStepSize"));
+        }
+        assert_eq!(f.step(0.5, 0.1), FMI2_ERROR);
+        assert!(f.errors()[0].contains("does not match"));
+        assert_eq!(f.step(f64::NAN, 0.1), FMI2_ERROR);
+        f.errors();
+        // Within tolerance of the FMU's own time: accepted, and the FMU keeps its own clock.
+        assert_eq!(f.step(1e-13, 0.1), FMI2_OK, "{}", f.log.text());
+        assert_eq!(current_time(&f), 0.1);
+        // Nothing was lost: the instance goes on.
+        assert_eq!(f.step(0.1, 0.1), FMI2_OK);
+
+        // Debug logging categories.
+        let bad_cat = CString::new("logNoSuchThing").unwrap();
+        assert_eq!((a.set_debug_logging)(f.c, 1, 1, [bad_cat.as_ptr()].as_ptr()), FMI2_ERROR);
+        assert!(f.errors()[0].contains("unknown log category"));
+        assert_eq!((a.set_debug_logging)(f.c, 1, 1, null()), FMI2_ERROR);
+        assert_eq!((a.set_debug_logging)(f.c, 1, 1, [null()].as_ptr()), FMI2_ERROR);
+        f.errors();
+    }
+}
+
+/// Logging goes to the callback and follows the categories.
+pub fn check_logging(s: &Subject) {
+    let f = Fmu::new(s);
+    f.initialize(0.0);
+    let cat = |name: &str| CString::new(name).unwrap();
+    unsafe {
+        // Debug logging is off (loggingOn = false): an OK step says nothing.
+        assert_eq!(f.step(0.0, 0.1), FMI2_OK);
+        assert!(f.log.take().is_empty());
+        // Errors are on by default.
+        assert_eq!(f.step(7.0, 0.1), FMI2_ERROR);
+        let msgs = f.log.take();
+        assert_eq!(msgs.len(), 1);
+        assert_eq!(msgs[0].0, FMI2_ERROR);
+        assert_eq!(msgs[0].1, "logStatusError");
+        assert!(msgs[0].2.starts_with("fmi2DoStep: "));
+        // Switch the error category off: the status stays, the message goes.
+        let c = cat("logStatusError");
+        assert_eq!((f.api.set_debug_logging)(f.c, FMI2_FALSE, 1, [c.as_ptr()].as_ptr()), FMI2_OK);
+        assert_eq!(f.step(7.0, 0.1), FMI2_ERROR);
+        assert!(f.log.take().is_empty());
+        // logCalls: every call is logged.
+        let c = cat("logCalls");
+        assert_eq!((f.api.set_debug_logging)(f.c, FMI2_TRUE, 1, [c.as_ptr()].as_ptr()), FMI2_OK);
+        assert_eq!(f.step(0.1, 0.1), FMI2_OK);
+        let msgs = f.log.take();
+        assert!(msgs.iter().any(|(st, c, m)| *st == FMI2_OK && c == "logCalls" && m.contains("fmi2DoStep")), "{msgs:?}");
+        // All off.
+        assert_eq!((f.api.set_debug_logging)(f.c, FMI2_FALSE, 0, null()), FMI2_OK);
+        f.log.take(); // the call itself was still logged, under logCalls
+        assert_eq!(f.step(0.2, 0.1), FMI2_OK);
+        assert_eq!(f.step(9.0, 0.1), FMI2_ERROR);
+        assert!(f.log.take().is_empty());
+        // logAll turns everything on again.
+        let c = cat("logAll");
+        assert_eq!((f.api.set_debug_logging)(f.c, FMI2_TRUE, 1, [c.as_ptr()].as_ptr()), FMI2_OK);
+        assert_eq!(f.step(9.0, 0.1), FMI2_ERROR);
+        assert!(f.log.take().iter().any(|(st, _, _)| *st == FMI2_ERROR));
+    }
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// 100 steps, snapshot (and serialise, deserialise), 100 steps, restore, 100 steps again:
+/// identical to the bit, from the in-memory state and from the deserialised one.
+pub fn check_state_round_trip(s: &Subject, perturb: &dyn Fn(&Fmu, usize)) {
+    let f = Fmu::new(s);
+    f.initialize(0.0);
+    let outs = f.outputs();
+    let h = 0.05;
+    let mut t = 0.0;
+    for i in 0..100 {
+        perturb(&f, i);
+        assert_eq!(f.step(t, h), FMI2_OK);
+        t = current_time(&f);
+    }
+    let snap = f.snapshot();
+    let bytes = f.serialize(snap);
+    let run = |t0: f64| {
+        let mut t = t0;
+        let mut trace = Vec::new();
+        for i in 100..200 {
+            perturb(&f, i);
+            assert_eq!(f.step(t, h), FMI2_OK, "{}", f.log.text());
+            t = current_time(&f);
+            trace.extend(bits(&f.get_reals(&outs).1));
+        }
+        trace
+    };
+    let first = run(t);
+    assert_eq!(unsafe { (f.api.set_fmu_state)(f.c, snap) }, FMI2_OK);
+    assert_eq!(current_time(&f), t);
+    let second = run(t);
+    assert_eq!(first, second, "restoring the FMU state must repeat the run to the bit");
+    let (st, restored) = f.deserialize(&bytes);
+    assert_eq!(st, FMI2_OK, "{}", f.log.text());
+    assert_eq!(unsafe { (f.api.set_fmu_state)(f.c, restored) }, FMI2_OK);
+    let third = run(t);
+    assert_eq!(first, third, "a deserialised state must repeat the run to the bit");
+    // Overwrite an existing state in place (the standard's *FMUstate != NULL case).
+    let mut again = snap;
+    assert_eq!(unsafe { (f.api.get_fmu_state)(f.c, &mut again) }, FMI2_OK);
+    assert_eq!(again, snap);
+    f.free_snapshot(restored);
+    f.free_snapshot(snap);
+
+    // Refusals: corrupt, truncated, foreign.
+    let mut corrupt = bytes.clone();
+    let mid = corrupt.len() / 2;
+    corrupt[mid] ^= 0x40;
+    let (st, p) = f.deserialize(&corrupt);
+    assert_eq!(st, FMI2_ERROR);
+    assert!(p.is_null());
+    assert!(f.errors()[0].contains("corrupt"));
+    assert_eq!(f.deserialize(&bytes[..bytes.len() - 9]).0, FMI2_ERROR);
+    assert_eq!(f.deserialize(&[]).0, FMI2_ERROR);
+    assert_eq!(f.deserialize(b"definitely not a state of anything").0, FMI2_ERROR);
+    f.errors();
+    // Same layout, another GUID (another version of the model): refused by name.
+    let other = reforge(&bytes, |guid| {
+        let mut g = guid.to_vec();
+        g[1] = if g[1] == b'0' { b'1' } else { b'0' };
+        g
+    });
+    let (st, _) = f.deserialize(&other);
+    assert_eq!(st, FMI2_ERROR);
+    assert!(f.errors()[0].contains("another version"));
+    let other_model = reforge_model(&bytes, b"SomeOtherModel");
+    let (st, _) = f.deserialize(&other_model);
+    assert_eq!(st, FMI2_ERROR);
+    assert!(f.errors()[0].contains("belongs to model"));
+}
+
+/// Rewrites the GUID of a serialised state and fixes its checksum (a state of "another version").
+fn reforge(bytes: &[u8], change: impl Fn(&[u8]) -> Vec<u8>) -> Vec<u8> {
+    let (name, guid, rest) = split(bytes);
+    assemble(name, &change(guid), rest)
+}
+
+fn reforge_model(bytes: &[u8], model: &[u8]) -> Vec<u8> {
+    let (_, guid, rest) = split(bytes);
+    assemble(model, guid, rest)
+}
+
+fn split(bytes: &[u8]) -> (&[u8], &[u8], &[u8]) {
+    let body = &bytes[..bytes.len() - 8];
+    let mut at = 16;
+    let n = u64::from_le_bytes(body[at..at + 8].try_into().unwrap()) as usize;
+    let name = &body[at + 8..at + 8 + n];
+    at += 8 + n;
+    let g = u64::from_le_bytes(body[at..at + 8].try_into().unwrap()) as usize;
+    let guid = &body[at + 8..at + 8 + g];
+    (name, guid, &body[at + 8 + g..])
+}
+
+fn assemble(name: &[u8], guid: &[u8], rest: &[u8]) -> Vec<u8> {
+    let mut out = b"UUVFMI2S".to_vec();
+    out.extend_from_slice(&1u64.to_le_bytes());
+    out.extend_from_slice(&(name.len() as u64).to_le_bytes());
+    out.extend_from_slice(name);
+    out.extend_from_slice(&(guid.len() as u64).to_le_bytes());
+    out.extend_from_slice(guid);
+    out.extend_from_slice(rest);
+    let sum = uuv_fmi::fmi2::description::fnv64(&out);
+    out.extend_from_slice(&sum.to_le_bytes());
+    out
+}
+
+/// 10^6 steps of h = 0.001 end exactly at start + 1000.
+pub fn check_no_drift(s: &Subject, start: f64) {
+    let f = Fmu::new(s);
+    f.initialize(start);
+    let h = 0.001;
+    for n in 0..1_000_000u64 {
+        // The master computes the point as start + n h, like the FMU.
+        let t = start + n as f64 * h;
+        let st = f.step(t, h);
+        if st != FMI2_OK {
+            panic!("step {n} at {t}: {}", f.log.text());
+        }
+    }
+    assert_eq!(current_time(&f), start + 1000.0);
+}
+
+/// Several instances, each on its own thread, with different parameters: no interference.
+pub fn check_threads(s: &Subject) {
+    let s = *s;
+    let (p, pvar) = (s.variables)().iter().enumerate().find(|(_, v)| v.causality == Causality::Parameter && v.variability == Variability::Tunable && v.ty == VarType::Real).expect("a tunable real parameter");
+    let p = p as Vr;
+    let run = move |scale: f64| {
+        let f = Fmu::new(&s);
+        assert_eq!(f.set_reals(&[p], &[pvar.start * scale + scale]), FMI2_OK);
+        f.initialize(0.0);
+        let outs = f.outputs();
+        let mut trace = Vec::new();
+        for n in 0..2000 {
+            assert_eq!(f.step(n as f64 * 0.01, 0.01), FMI2_OK);
+            trace.extend(bits(&f.get_reals(&outs).1));
+        }
+        trace
+    };
+    let alone: Vec<Vec<u64>> = (1..=4).map(|k| run(k as f64)).collect();
+    let threads: Vec<_> = (1..=4).map(|k| std::thread::spawn(move || run(k as f64))).collect();
+    for (k, t) in threads.into_iter().enumerate() {
+        assert_eq!(t.join().unwrap(), alone[k], "instance {k} on a thread differs from its run alone");
+    }
+    assert_ne!(alone[0], alone[1], "different parameters must give different runs");
+    // One instance handed from thread to thread between calls.
+    let f = Fmu::new(&s);
+    f.initialize(0.0);
+    let f = std::thread::spawn(move || {
+        assert_eq!(f.step(0.0, 0.01), FMI2_OK);
+        f
+    })
+    .join()
+    .unwrap();
+    assert_eq!(f.step(0.01, 0.01), FMI2_OK);
+}
+
+/// Reset brings back the start values and the Instantiated state.
+pub fn check_reset(s: &Subject) {
+    let f = Fmu::new(s);
+    let outs = f.outputs();
+    f.initialize(0.0);
+    let (_, first) = f.get_reals(&outs);
+    for n in 0..10 {
+        assert_eq!(f.step(n as f64 * 0.1, 0.1), FMI2_OK);
+    }
+    assert_eq!(unsafe { (f.api.reset)(f.c) }, FMI2_OK);
+    f.initialize(0.0);
+    assert_eq!(bits(&f.get_reals(&outs).1), bits(&first));
+}
