@@ -1,10 +1,11 @@
-//! fmu-build: writes modelDescription/<Model>.xml from the models' declarations, builds the
-//! release cdylibs and packages dist/<Model>.fmu.
+//! fmu-build: builds the release cdylibs and packages dist/<Model>.fmu, with the model
+//! description generated from the models' declarations; keeps modelDescription/<Model>.xml.
 //!
-//! Usage: `cargo run --release -p fmu-build [-- --check] [--out DIR]`
-//! - no argument: write the model descriptions, build, package;
-//! - `--check`: only compare modelDescription/*.xml with what the code generates (exit 1 on a
-//!   difference).
+//! Usage: `cargo run --release -p fmu-build -- [COMMAND] [--out DIR]`
+//! - no command: build and package every FMU into dist/ (or DIR);
+//! - `descriptions`: write modelDescription/<Model>.xml (commit them: a test fails when the
+//!   checked-in files differ from what the code generates);
+//! - `check`: compare modelDescription/*.xml with what the code generates (exit 1 on a difference).
 
 mod zip;
 
@@ -29,7 +30,7 @@ fn check_descriptions(root: &Path) -> Result<(), String> {
     if stale.is_empty() {
         Ok(())
     } else {
-        Err(format!("out of date (run `cargo run -p fmu-build`): {}", stale.join(", ")))
+        Err(format!("out of date (run `cargo run -p fmu-build -- descriptions`): {}", stale.join(", ")))
     }
 }
 
@@ -58,12 +59,11 @@ fn build(root: &Path) -> Result<PathBuf, String> {
     Ok(target.join("release"))
 }
 
-fn package(root: &Path, out: &Path, release: &Path, fmu: &FmuInfo) -> Result<PathBuf, String> {
+fn package(out: &Path, release: &Path, fmu: &FmuInfo) -> Result<PathBuf, String> {
     let lib = release.join(format!("lib{}.so", fmu.crate_name));
     let binary = std::fs::read(&lib).map_err(|e| format!("{}: {e}", lib.display()))?;
-    let xml = std::fs::read(root.join("modelDescription").join(format!("{}.xml", fmu.name))).map_err(|e| e.to_string())?;
     let files = vec![
-        ("modelDescription.xml".to_string(), xml),
+        ("modelDescription.xml".to_string(), (fmu.model_description)().into_bytes()),
         (format!("binaries/linux64/{}.so", fmu.name), binary),
         ("documentation/index.html".to_string(), (fmu.documentation)().into_bytes()),
     ];
@@ -76,18 +76,23 @@ fn package(root: &Path, out: &Path, release: &Path, fmu: &FmuInfo) -> Result<Pat
 fn run() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let root = root();
-    if args.iter().any(|a| a == "--check") {
-        return check_descriptions(&root);
+    match args.first().map(String::as_str) {
+        Some("check") => return check_descriptions(&root),
+        Some("descriptions") => return write_descriptions(&root),
+        Some("--out") | None => {}
+        Some(other) => return Err(format!("unknown command '{other}' (commands: descriptions, check; option: --out DIR)")),
     }
     let out = match args.iter().position(|a| a == "--out") {
         Some(i) => PathBuf::from(args.get(i + 1).ok_or("--out needs a directory")?),
         None => root.join("dist"),
     };
-    write_descriptions(&root)?;
     let release = build(&root)?;
     for fmu in FMUS {
-        let path = package(&root, &out, &release, fmu)?;
+        let path = package(&out, &release, fmu)?;
         println!("{}", path.display());
+    }
+    if let Err(e) = check_descriptions(&root) {
+        eprintln!("fmu-build: warning: modelDescription/ {e}");
     }
     Ok(())
 }

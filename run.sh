@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# The project's two commands (see README.md):
+#   ./run.sh main   builds every FMU and runs the main job through fmpy
+#   ./run.sh test   builds every FMU and runs every test (what .ci/run calls)
+# Both install what they need: Debian packages (through apt-get, only if missing) and a Python
+# venv in .venv with the pinned packages of requirements.txt.
+set -euo pipefail
+cd "$(dirname "$0")"
+
+say() { printf '\n== %s\n' "$*"; }
+
+# Debian packages: libclang-dev (bindgen in fmi-sys, for the signature test), valgrind (the C-ABI
+# suite runs once under it), binutils (objdump, for the export and dependency checks).
+ensure_debian() {
+    local missing=()
+    for pkg in "$@"; do
+        dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
+    done
+    if [ ${#missing[@]} -gt 0 ]; then
+        say "installing Debian packages: ${missing[*]}"
+        local sudo=""
+        [ "$(id -u)" -ne 0 ] && sudo="sudo"
+        $sudo apt-get update -qq
+        DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${missing[@]}" >/dev/null
+    fi
+}
+
+ensure_venv() {
+    local stamp=.venv/.requirements.sha
+    local want
+    want=$(sha256sum requirements.txt | cut -d' ' -f1)
+    if [ ! -x .venv/bin/python ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+        say "creating .venv from requirements.txt"
+        python3 -m venv .venv
+        .venv/bin/python -m pip install -q --upgrade pip
+        .venv/bin/python -m pip install -q -r requirements.txt
+        echo "$want" >"$stamp"
+    fi
+}
+
+build() {
+    say "building and packaging the FMUs (dist/)"
+    cargo run -q --release -p fmu-build
+}
+
+test_binaries() {
+    # The test executables cargo built, for running under valgrind.
+    cargo test -q --release --no-run --message-format=json "$@" 2>/dev/null | .venv/bin/python -c '
+import json, sys
+for line in sys.stdin:
+    m = json.loads(line)
+    if m.get("reason") == "compiler-artifact" and m.get("executable") and m["target"]["kind"] == ["test"]:
+        print(m["executable"])'
+}
+
+cmd_main() {
+    ensure_venv
+    build
+    say "MotherSubmarine through fmpy"
+    .venv/bin/python examples/mother_submarine.py
+}
+
+cmd_test() {
+    ensure_debian libclang-dev valgrind binutils
+    ensure_venv
+    build
+    say "model descriptions are up to date"
+    cargo run -q --release -p fmu-build -- check
+    say "cargo test (unit tests, signatures, C-ABI conformance on the built binaries)"
+    cargo test -q --release --workspace
+    say "the C-ABI suites once more, under valgrind"
+    for bin in $(test_binaries --test c_abi --test conformance); do
+        valgrind -q --error-exitcode=99 --leak-check=full --show-leak-kinds=definite --errors-for-leak-kinds=definite "$bin" --test-threads=1 -q
+    done
+    say "pytest (fmpy, fmutool)"
+    .venv/bin/python -m pytest tests -q
+}
+
+case "${1:-}" in
+    main) cmd_main ;;
+    test) cmd_test ;;
+    *) echo "usage: $0 main|test" >&2; exit 2 ;;
+esac
