@@ -2,6 +2,8 @@
 
 use std::f64::consts::PI;
 
+use nalgebra::Matrix3;
+
 /// Smallest signed angle: maps an angle to [-pi, pi).
 pub fn ssa(angle: f64) -> f64 {
     (angle + PI).rem_euclid(2.0 * PI) - PI
@@ -16,9 +18,34 @@ pub fn unwrap_towards(y: f64, x: f64, previous: f64) -> (f64, i64) {
     (a + 2.0 * PI * k as f64, k)
 }
 
+/// J(psi), eq. (1): the rotation from the body frame to the earth frame in the horizontal
+/// plane (Fossen's R(psi)), x north, y east, psi positive from north towards east.
+pub fn j_psi(psi: f64) -> Matrix3<f64> {
+    let (s, c) = psi.sin_cos();
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn j_turns_the_body_axes_into_the_earth_frame() {
+        let surge = Vector3::x();
+        let sway = Vector3::y();
+        let close = |a: Vector3<f64>, b: Vector3<f64>| (a - b).norm() < 1e-15;
+        assert_eq!(j_psi(0.0), Matrix3::identity());
+        // Heading east: surge points east (+y), sway (to starboard) points south (-x).
+        assert!(close(j_psi(PI / 2.0) * surge, Vector3::y()));
+        assert!(close(j_psi(PI / 2.0) * sway, -Vector3::x()));
+        // Heading south: surge points south, sway points west.
+        assert!(close(j_psi(PI) * surge, -Vector3::x()));
+        assert!(close(j_psi(PI) * sway, -Vector3::y()));
+        // The yaw component is untouched, and J is orthogonal.
+        assert!(close(j_psi(1.3) * Vector3::z(), Vector3::z()));
+        assert!((j_psi(0.7).transpose() * j_psi(0.7) - Matrix3::identity()).norm() < 1e-15);
+    }
 
     #[test]
     fn ssa_wraps_into_half_open_interval() {
