@@ -1,0 +1,288 @@
+//! The vehicle of Xu, Wang, Zhang (2015), eq. (1)-(2), in the horizontal plane, as a pure
+//! function x' = f(x, tau, tau_d) plus the disturbance of eq. (42)-(43) and an RK4 step.
+//! Nothing here knows of FMI.
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::gnc::j_psi;
+
+/// The hydrodynamic parameters of Table 1, in the SNAME sign convention: the added-mass
+/// derivatives are negative (X_udot = -30 kg makes m11 = m - X_udot = 215 kg), the damping
+/// coefficients are the positive magnitudes that eq. (2)'s d11, d22, d33 are built from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hydrodynamics {
+    pub m: f64,
+    pub i_z: f64,
+    pub x_udot: f64,
+    pub y_vdot: f64,
+    pub n_rdot: f64,
+    pub x_u: f64,
+    pub x_uu: f64,
+    pub y_v: f64,
+    pub y_vv: f64,
+    pub n_r: f64,
+    pub n_rr: f64,
+}
+
+impl Hydrodynamics {
+    /// Table 1 as this project reads it (see docs/uuv-plant.md for the added-mass signs).
+    pub const TABLE_1: Hydrodynamics = Hydrodynamics {
+        m: 185.0,
+        i_z: 50.0,
+        x_udot: -30.0,
+        y_vdot: -80.0,
+        n_rdot: -30.0,
+        x_u: 70.0,
+        x_uu: 100.0,
+        y_v: 100.0,
+        y_vv: 200.0,
+        n_r: 50.0,
+        n_rr: 100.0,
+    };
+
+    /// Every mass, inertia, added mass and damping coefficient times `k` (the paper's actual
+    /// plant is the nominal one with every parameter 10 % larger, k = 1.1).
+    pub fn scaled(&self, k: f64) -> Hydrodynamics {
+        Hydrodynamics {
+            m: k * self.m,
+            i_z: k * self.i_z,
+            x_udot: k * self.x_udot,
+            y_vdot: k * self.y_vdot,
+            n_rdot: k * self.n_rdot,
+            x_u: k * self.x_u,
+            x_uu: k * self.x_uu,
+            y_v: k * self.y_v,
+            y_vv: k * self.y_vv,
+            n_r: k * self.n_r,
+            n_rr: k * self.n_rr,
+        }
+    }
+
+    /// The diagonal of M: m11 = m - X_udot, m22 = m - Y_vdot, m33 = I_z - N_rdot.
+    pub fn m_diag(&self) -> Vector3<f64> {
+        Vector3::new(self.m - self.x_udot, self.m - self.y_vdot, self.i_z - self.n_rdot)
+    }
+
+    /// M = diag(m11, m22, m33).
+    pub fn m_matrix(&self) -> Matrix3<f64> {
+        Matrix3::from_diagonal(&self.m_diag())
+    }
+
+    /// C(nu), skew-symmetric, so that nu^T C(nu) nu = 0.
+    pub fn c_matrix(&self, nu: &Vector3<f64>) -> Matrix3<f64> {
+        let m = self.m_diag();
+        let (u, v) = (nu[0], nu[1]);
+        Matrix3::new(0.0, 0.0, -m[1] * v, 0.0, 0.0, m[0] * u, m[1] * v, -m[0] * u, 0.0)
+    }
+
+    /// D(nu) = diag(X_u + X_u|u| |u|, Y_v + Y_v|v| |v|, N_r + N_r|r| |r|).
+    pub fn d_matrix(&self, nu: &Vector3<f64>) -> Matrix3<f64> {
+        Matrix3::from_diagonal(&Vector3::new(
+            self.x_u + self.x_uu * nu[0].abs(),
+            self.y_v + self.y_vv * nu[1].abs(),
+            self.n_r + self.n_rr * nu[2].abs(),
+        ))
+    }
+
+    /// The kinetic energy 1/2 nu^T M nu (rigid body plus added mass).
+    pub fn kinetic_energy(&self, nu: &Vector3<f64>) -> f64 {
+        0.5 * nu.dot(&(self.m_matrix() * nu))
+    }
+}
+
+/// The state: eta = [x, y, psi] in the earth frame, nu = [u, v, r] in the body frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State {
+    pub eta: Vector3<f64>,
+    pub nu: Vector3<f64>,
+}
+
+impl State {
+    fn plus(&self, k: &State, a: f64) -> State {
+        State { eta: self.eta + k.eta * a, nu: self.nu + k.nu * a }
+    }
+
+    pub fn is_finite(&self) -> bool {
+        self.eta.iter().chain(self.nu.iter()).all(|x| x.is_finite())
+    }
+}
+
+/// Eq. (1)-(2): eta' = J(psi) nu, M nu' = tau + tau_d - C(nu) nu - D(nu) nu (g(eta) = 0).
+/// `tau` = [tau_u, 0, tau_r] (no sway actuator) and `tau_d` are in the body frame.
+pub fn xdot(p: &Hydrodynamics, x: &State, tau: &Vector3<f64>, tau_d: &Vector3<f64>) -> State {
+    let nu = &x.nu;
+    let forces = tau + tau_d - p.c_matrix(nu) * nu - p.d_matrix(nu) * nu;
+    State { eta: j_psi(x.eta[2]) * nu, nu: forces.component_div(&p.m_diag()) }
+}
+
+/// Eq. (42): the time-varying disturbance f_c(t) in the earth frame (forces in N, moment 0).
+pub fn current_fc(t: f64) -> Vector3<f64> {
+    Vector3::new(
+        10.0 + 1.8 * (0.07 * t).sin() + 1.2 * (0.05 * t).sin() + 1.2 * (0.09 * t).sin(),
+        5.0 + 0.4 * (0.01 * t).sin() + 0.2 * (0.06 * t).cos(),
+        0.0,
+    )
+}
+
+/// What drives the vehicle over one communication step: the held inputs and the disturbance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Forcing {
+    /// [tau_u, 0, tau_r], body frame.
+    pub tau: Vector3<f64>,
+    /// The gain on f_c(t) of eq. (42): 0 switches it off.
+    pub fc_gain: f64,
+    /// An extra earth-frame disturbance [F_x, F_y, M_z] added to f_c(t).
+    pub f_earth: Vector3<f64>,
+}
+
+impl Forcing {
+    /// Eq. (43): tau_d = J^T(psi) (fc_gain f_c(t) + f_earth); J^T leaves the moment unchanged.
+    pub fn tau_d(&self, t: f64, psi: f64) -> Vector3<f64> {
+        j_psi(psi).transpose() * (current_fc(t) * self.fc_gain + self.f_earth)
+    }
+
+    /// The right-hand side at time `t`.
+    pub fn rhs(&self, p: &Hydrodynamics, t: f64, x: &State) -> State {
+        xdot(p, x, &self.tau, &self.tau_d(t, x.eta[2]))
+    }
+}
+
+/// One classical Runge-Kutta step of length `dt` from `t`.
+pub fn rk4_step(p: &Hydrodynamics, f: &Forcing, t: f64, x: &State, dt: f64) -> State {
+    let k1 = f.rhs(p, t, x);
+    let k2 = f.rhs(p, t + 0.5 * dt, &x.plus(&k1, 0.5 * dt));
+    let k3 = f.rhs(p, t + 0.5 * dt, &x.plus(&k2, 0.5 * dt));
+    let k4 = f.rhs(p, t + dt, &x.plus(&k3, dt));
+    State {
+        eta: x.eta + (k1.eta + 2.0 * k2.eta + 2.0 * k3.eta + k4.eta) * (dt / 6.0),
+        nu: x.nu + (k1.nu + 2.0 * k2.nu + 2.0 * k3.nu + k4.nu) * (dt / 6.0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    const P: Hydrodynamics = Hydrodynamics::TABLE_1;
+
+    fn at_rest() -> State {
+        State { eta: Vector3::zeros(), nu: Vector3::zeros() }
+    }
+
+    fn body_only(tau_u: f64, tau_r: f64) -> Forcing {
+        Forcing { tau: Vector3::new(tau_u, 0.0, tau_r), fc_gain: 0.0, f_earth: Vector3::zeros() }
+    }
+
+    fn run(f: &Forcing, mut x: State, t_end: f64, dt: f64) -> State {
+        let n = (t_end / dt).round() as usize;
+        for i in 0..n {
+            x = rk4_step(&P, f, i as f64 * dt, &x, dt);
+        }
+        x
+    }
+
+    #[test]
+    fn eq_2_written_out_matches_the_matrix_form() {
+        let m = P.m_diag();
+        let (m11, m22, m33) = (m[0], m[1], m[2]);
+        let x = State { eta: Vector3::new(3.0, -2.0, 0.4), nu: Vector3::new(1.2, -0.3, 0.25) };
+        let (u, v, r) = (x.nu[0], x.nu[1], x.nu[2]);
+        let (tau_u, tau_r) = (300.0, -40.0);
+        let td = Vector3::new(7.0, -3.0, 2.0);
+        let d11 = P.x_u + P.x_uu * u.abs();
+        let d22 = P.y_v + P.y_vv * v.abs();
+        let d33 = P.n_r + P.n_rr * r.abs();
+        let psi = x.eta[2];
+        let want = [
+            psi.cos() * u - psi.sin() * v,
+            psi.sin() * u + psi.cos() * v,
+            r,
+            m22 / m11 * v * r - d11 / m11 * u + tau_u / m11 + td[0] / m11,
+            -m11 / m22 * u * r - d22 / m22 * v + td[1] / m22,
+            (m11 - m22) / m33 * u * v - d33 / m33 * r + tau_r / m33 + td[2] / m33,
+        ];
+        let got = xdot(&P, &x, &Vector3::new(tau_u, 0.0, tau_r), &td);
+        for (g, w) in got.eta.iter().chain(got.nu.iter()).zip(want) {
+            assert!((g - w).abs() < 1e-13, "{g} vs {w}");
+        }
+        assert_eq!(P.m_diag(), Vector3::new(215.0, 265.0, 80.0));
+    }
+
+    #[test]
+    fn coriolis_does_no_work() {
+        for nu in [Vector3::new(1.0, 0.5, -0.3), Vector3::new(-2.0, 0.1, 0.7)] {
+            assert!(nu.dot(&(P.c_matrix(&nu) * nu)).abs() < 1e-12);
+            let c = P.c_matrix(&nu);
+            assert!((c + c.transpose()).norm() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn constant_thrust_from_rest_reaches_the_surge_speed_where_drag_balances_it() {
+        let tau_u = 400.0;
+        // d11(u) u = tau_u: X_u|u| u^2 + X_u u - tau_u = 0.
+        let u_inf = (-P.x_u + (P.x_u * P.x_u + 4.0 * P.x_uu * tau_u).sqrt()) / (2.0 * P.x_uu);
+        let x = run(&body_only(tau_u, 0.0), at_rest(), 60.0, 0.01);
+        assert!((x.nu[0] - u_inf).abs() < 1e-9, "u = {} vs {u_inf}", x.nu[0]);
+        // Straight north: nothing excites sway or yaw.
+        assert_eq!((x.nu[1], x.nu[2], x.eta[1], x.eta[2]), (0.0, 0.0, 0.0, 0.0));
+        assert!(x.eta[0] > 0.0);
+    }
+
+    #[test]
+    fn without_forcing_the_kinetic_energy_never_rises() {
+        let f = body_only(0.0, 0.0);
+        let dt = 0.01;
+        let mut x = State { eta: Vector3::new(20.0, 0.0, 0.0), nu: Vector3::new(2.0, -1.0, 0.8) };
+        let mut e = P.kinetic_energy(&x.nu);
+        let e0 = e;
+        for i in 0..60_000 {
+            x = rk4_step(&P, &f, i as f64 * dt, &x, dt);
+            let e_next = P.kinetic_energy(&x.nu);
+            assert!(e_next <= e, "energy rose at step {i}: {e} -> {e_next}");
+            e = e_next;
+        }
+        assert!(e < 1e-12 * e0, "{e}");
+    }
+
+    #[test]
+    fn a_positive_yaw_moment_turns_from_north_towards_east() {
+        let u0 = 1.0;
+        let hold_speed = (P.x_u + P.x_uu * u0) * u0;
+        let x0 = State { eta: Vector3::zeros(), nu: Vector3::new(u0, 0.0, 0.0) };
+        let x = run(&body_only(hold_speed, 20.0), x0, 3.0, 0.01);
+        assert!(x.nu[2] > 0.0 && x.eta[2] > 0.0, "r = {}, psi = {}", x.nu[2], x.eta[2]);
+        assert!(x.eta[1] > 0.0, "y = {} should be east of the start", x.eta[1]);
+        // Turning to starboard, the centripetal coupling -m11/m22 u r pushes sway to port.
+        assert!(x.nu[1] < 0.0);
+        let x = run(&body_only(hold_speed, -20.0), x0, 3.0, 0.01);
+        assert!(x.eta[2] < 0.0 && x.eta[1] < 0.0);
+    }
+
+    #[test]
+    fn heading_east_surge_moves_the_vehicle_east() {
+        let x = State { eta: Vector3::new(0.0, 0.0, PI / 2.0), nu: Vector3::new(1.0, 0.0, 0.0) };
+        let d = xdot(&P, &x, &Vector3::zeros(), &Vector3::zeros());
+        assert!((d.eta - Vector3::new(0.0, 1.0, 0.0)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn the_disturbance_is_rotated_into_the_body_frame() {
+        let f = Forcing { tau: Vector3::zeros(), fc_gain: 1.0, f_earth: Vector3::new(1.0, 2.0, 3.0) };
+        let fc = current_fc(12.0) + Vector3::new(1.0, 2.0, 3.0);
+        assert!((f.tau_d(12.0, 0.0) - fc).norm() < 1e-13);
+        // Heading east, a force towards the north pushes to port (-sway), one towards the east is thrust.
+        let td = f.tau_d(12.0, PI / 2.0);
+        assert!((td - Vector3::new(fc[1], -fc[0], 3.0)).norm() < 1e-13);
+        assert_eq!(current_fc(0.0), Vector3::new(10.0, 5.2, 0.0));
+    }
+
+    #[test]
+    fn scale_multiplies_every_coefficient() {
+        let s = P.scaled(1.1);
+        assert!((s.m_diag() - P.m_diag() * 1.1).norm() < 1e-12);
+        let nu = Vector3::new(0.3, -0.2, 0.1);
+        assert!((s.d_matrix(&nu) - P.d_matrix(&nu) * 1.1).norm() < 1e-12);
+    }
+}
