@@ -4,8 +4,10 @@
 //!
 //! - [`fmi2`]: the generic FMI 2.0 Co-Simulation layer (knows nothing of vehicles);
 //! - [`models`]: the models, plain Rust, testable without FMI;
+//! - [`controller`]: the paper's guidance, backstepping and RBF law, plain Rust (the FMU comes with issue 4);
 //! - [`gnc`]: shared guidance/navigation helpers.
 
 pub mod fmi2;
+pub mod controller;
 pub mod gnc;
 pub mod models;
