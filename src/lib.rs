@@ -5,9 +5,11 @@
 //! - [`fmi2`]: the generic FMI 2.0 Co-Simulation layer (knows nothing of vehicles);
 //! - [`models`]: the models, plain Rust, testable without FMI;
 //! - [`controller`]: the paper's guidance, backstepping and RBF law, plain Rust (the FMU comes with issue 4);
-//! - [`gnc`]: shared guidance/navigation helpers.
+//! - [`gnc`]: shared guidance/navigation helpers;
+//! - [`hull`]: the vehicle's Table 1 parameters, shared by the plant and the controller's nominal model.
 
 pub mod fmi2;
 pub mod controller;
 pub mod gnc;
+pub mod hull;
 pub mod models;

@@ -3,7 +3,8 @@
 //! threads; and what the shared library exports and links against.
 //!
 //! Needs the release binaries: `cargo run --release -p fmu-build` first (run.sh does it).
-//! UUV_FMU_LIB_DIR overrides where they are looked for (default target/release).
+//! UUV_FMU_LIB_DIR overrides where they are looked for (default $CARGO_TARGET_DIR/release, or
+//! target/release).
 
 mod common;
 
@@ -14,9 +15,10 @@ use common::{Api, Subject};
 use uuv_fmi::models::{FmuInfo, FMUS};
 
 fn lib_path(fmu: &FmuInfo) -> PathBuf {
-    let dir = std::env::var("UUV_FMU_LIB_DIR")
+    let target = std::env::var("CARGO_TARGET_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|_| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/release"));
+        .unwrap_or_else(|_| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target"));
+    let dir = std::env::var("UUV_FMU_LIB_DIR").map(PathBuf::from).unwrap_or_else(|_| target.join("release"));
     let path = dir.join(format!("lib{}.so", fmu.crate_name));
     assert!(path.exists(), "{} is missing: run `cargo run --release -p fmu-build` first", path.display());
     path

@@ -76,110 +76,9 @@ impl Gains {
     }
 }
 
-/// The model the controller believes in (the "nominal model" m_ii^0, d_ii^0 of eq. (33)-(34)).
-///
-/// Fields follow Table 1's symbols. Added masses are in the SNAME sign convention (negative),
-/// so that the paper's m11 = m - X_udot holds literally; the damping coefficients are the
-/// positive magnitudes of the paper's d11 = X_u + X_u|u| |u|.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct NominalModel {
-    pub m: f64,
-    pub i_z: f64,
-    pub x_udot: f64,
-    pub y_vdot: f64,
-    pub n_rdot: f64,
-    pub x_u: f64,
-    pub x_uu: f64,
-    pub y_v: f64,
-    pub y_vv: f64,
-    pub n_r: f64,
-    pub n_rr: f64,
-}
-
-impl NominalModel {
-    /// Table 1 read with its minus signs restored: the PDF text prints "230, 280, 230" where
-    /// the extraction turned "-" into "2" (as in "2100 to 300 N m" for -100 to 300), so
-    /// X_udot = -30, Y_vdot = -80, N_rdot = -30: m11 = 215 kg, m22 = 265 kg, m33 = 80 kg m^2.
-    /// This is the reading of the plant model (src/models/uuv_plant) too.
-    pub const TABLE_1: NominalModel = NominalModel {
-        m: 185.0,
-        i_z: 50.0,
-        x_udot: -30.0,
-        y_vdot: -80.0,
-        n_rdot: -30.0,
-        x_u: 70.0,
-        x_uu: 100.0,
-        y_v: 100.0,
-        y_vv: 200.0,
-        n_r: 50.0,
-        n_rr: 100.0,
-    };
-
-    /// The other reading of Table 1: the printed 230, 280, 230 as magnitudes of negative SNAME
-    /// derivatives, m11 = 415 kg, m22 = 465 kg, m33 = 280 kg m^2 (added mass larger than the
-    /// vehicle's own mass in surge, which is implausible for a torpedo-like UUV).
-    pub const TABLE_1_PRINTED_MAGNITUDES: NominalModel =
-        NominalModel { x_udot: -230.0, y_vdot: -280.0, n_rdot: -230.0, ..NominalModel::TABLE_1 };
-
-    /// m11 = m - X_udot, eq. (1).
-    pub fn m11(&self) -> f64 {
-        self.m - self.x_udot
-    }
-
-    /// m22 = m - Y_vdot, eq. (1).
-    pub fn m22(&self) -> f64 {
-        self.m - self.y_vdot
-    }
-
-    /// m33 = I_z - N_rdot, eq. (1).
-    pub fn m33(&self) -> f64 {
-        self.i_z - self.n_rdot
-    }
-
-    /// d11 = X_u + X_u|u| |u|, eq. (1).
-    pub fn d11(&self, u: f64) -> f64 {
-        self.x_u + self.x_uu * u.abs()
-    }
-
-    /// d22 = Y_v + Y_v|v| |v|, eq. (1).
-    pub fn d22(&self, v: f64) -> f64 {
-        self.y_v + self.y_vv * v.abs()
-    }
-
-    /// d33 = N_r + N_r|r| |r|, eq. (1).
-    pub fn d33(&self, r: f64) -> f64 {
-        self.n_r + self.n_rr * r.abs()
-    }
-
-    /// The sway acceleration of eq. (2) without disturbance: v' = (-m11 u r - d22 v) / m22.
-    /// Sway is unactuated, so this needs no control input: it is what alpha_vd' is built from.
-    pub fn sway_acceleration(&self, nu: &Vector3<f64>) -> f64 {
-        let (u, v, r) = (nu[0], nu[1], nu[2]);
-        (-self.m11() * u * r - self.d22(v) * v) / self.m22()
-    }
-
-    /// All masses positive and all damping coefficients non-negative.
-    pub fn is_valid(&self) -> bool {
-        let all = [
-            self.m,
-            self.i_z,
-            self.x_udot,
-            self.y_vdot,
-            self.n_rdot,
-            self.x_u,
-            self.x_uu,
-            self.y_v,
-            self.y_vv,
-            self.n_r,
-            self.n_rr,
-        ];
-        all.iter().all(|p| p.is_finite())
-            && self.m11() > 0.0
-            && self.m22() > 0.0
-            && self.m33() > 0.0
-            && [self.x_u, self.x_uu, self.y_v, self.y_vv, self.n_r, self.n_rr].iter().all(|d| *d >= 0.0)
-    }
-}
+/// The model the controller believes in (the "nominal model" m_ii^0, d_ii^0 of eq. (33)-(34)):
+/// the same parameter set as the plant's, [`crate::hull::Hydrodynamics`].
+pub use crate::hull::Hydrodynamics as NominalModel;
 
 #[cfg(test)]
 mod tests {
@@ -196,24 +95,5 @@ mod tests {
         assert!(!Gains { t_f: f64::NAN, ..Gains::default() }.is_valid());
         assert!(Gains { r_max: f64::INFINITY, ..Gains::default() }.is_valid());
         assert!(!Gains { r_max: f64::NAN, ..Gains::default() }.is_valid());
-    }
-
-    #[test]
-    fn both_readings_of_table_1() {
-        let a = NominalModel::TABLE_1;
-        assert_eq!((a.m11(), a.m22(), a.m33()), (215.0, 265.0, 80.0));
-        let b = NominalModel::TABLE_1_PRINTED_MAGNITUDES;
-        assert_eq!((b.m11(), b.m22(), b.m33()), (415.0, 465.0, 280.0));
-        assert_eq!((a.d11(-2.0), a.d22(0.5), a.d33(-0.1)), (270.0, 200.0, 60.0));
-        assert!(a.is_valid() && b.is_valid());
-        assert!(!NominalModel { x_udot: 200.0, ..a }.is_valid());
-    }
-
-    #[test]
-    fn sway_acceleration_is_the_second_row_of_eq_2() {
-        let p = NominalModel::TABLE_1;
-        let nu = Vector3::new(1.5, -0.2, 0.3);
-        let want = (-215.0 * 1.5 * 0.3 - (100.0 + 200.0 * 0.2) * -0.2) / 265.0;
-        assert!((p.sway_acceleration(&nu) - want).abs() < 1e-15);
     }
 }

@@ -267,23 +267,6 @@ fn non_finite_inputs_and_states_are_errors() {
     assert!(Controller::new(Gains { gamma: -1.0, ..Gains::default() }, NominalModel::TABLE_1, Rbf::paper()).is_err());
 }
 
-/// Every parameter of `p` times `k` (the paper's plant is the nominal model plus 10 %).
-fn scaled(p: &NominalModel, k: f64) -> NominalModel {
-    NominalModel {
-        m: k * p.m,
-        i_z: k * p.i_z,
-        x_udot: k * p.x_udot,
-        y_vdot: k * p.y_vdot,
-        n_rdot: k * p.n_rdot,
-        x_u: k * p.x_u,
-        x_uu: k * p.x_uu,
-        y_v: k * p.y_v,
-        y_vv: k * p.y_vv,
-        n_r: k * p.n_r,
-        n_rr: k * p.n_rr,
-    }
-}
-
 /// Eq. (42)-(43): the earth-frame disturbance f_c(t) turned into the body frame.
 fn tau_d(t: f64, psi: f64) -> Vector3<f64> {
     let fx = 10.0 + 1.8 * (0.07 * t).sin() + 1.2 * (0.05 * t).sin() + 1.2 * (0.09 * t).sin();
@@ -311,7 +294,7 @@ struct Run {
 /// 0.1], guidance from the target, rates estimated, everything integrated by RK4 with 0.01 s
 /// over 300 s. The plant is the nominal model times `k`, with or without eq. (42)-(43).
 fn paper_scenario(c: &Controller, k: f64, disturbed: bool) -> Run {
-    let plant_p = scaled(c.model(), k);
+    let plant_p = c.model().scaled(k);
     let n = ControllerState::len(c.rbf().neurons());
     let rhs = |t: f64, x: &DVector<f64>| {
         let (mut inputs, state) = split(c, x);

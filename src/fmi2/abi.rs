@@ -4,6 +4,13 @@
 //! Every function: checks the component pointer, checks the state-machine table, checks its
 //! arguments, and runs inside `catch_unwind`, so that a panic becomes fmi2Fatal with a message
 //! and never unwinds into the importer.
+//!
+//! # Safety
+//! Every function here is `unsafe` for the same reason: its pointer arguments come from an FMI
+//! importer and must be what the FMI 2.0 standard says they are (a component from
+//! fmi2Instantiate of this binary, arrays of `nvr` elements, ...). Null pointers and components
+//! or FMU states of another model are detected and refused; dangling ones cannot be.
+#![allow(clippy::missing_safety_doc)]
 
 use std::ffi::CStr;
 use std::os::raw::c_char;

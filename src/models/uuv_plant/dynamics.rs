@@ -2,93 +2,11 @@
 //! function x' = f(x, tau, tau_d) plus the disturbance of eq. (42)-(43) and an RK4 step.
 //! Nothing here knows of FMI.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
 use crate::gnc::j_psi;
 
-/// The hydrodynamic parameters of Table 1, in the SNAME sign convention: the added-mass
-/// derivatives are negative (X_udot = -30 kg makes m11 = m - X_udot = 215 kg), the damping
-/// coefficients are the positive magnitudes that eq. (2)'s d11, d22, d33 are built from.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Hydrodynamics {
-    pub m: f64,
-    pub i_z: f64,
-    pub x_udot: f64,
-    pub y_vdot: f64,
-    pub n_rdot: f64,
-    pub x_u: f64,
-    pub x_uu: f64,
-    pub y_v: f64,
-    pub y_vv: f64,
-    pub n_r: f64,
-    pub n_rr: f64,
-}
-
-impl Hydrodynamics {
-    /// Table 1 as this project reads it (see docs/uuv-plant.md for the added-mass signs).
-    pub const TABLE_1: Hydrodynamics = Hydrodynamics {
-        m: 185.0,
-        i_z: 50.0,
-        x_udot: -30.0,
-        y_vdot: -80.0,
-        n_rdot: -30.0,
-        x_u: 70.0,
-        x_uu: 100.0,
-        y_v: 100.0,
-        y_vv: 200.0,
-        n_r: 50.0,
-        n_rr: 100.0,
-    };
-
-    /// Every mass, inertia, added mass and damping coefficient times `k` (the paper's actual
-    /// plant is the nominal one with every parameter 10 % larger, k = 1.1).
-    pub fn scaled(&self, k: f64) -> Hydrodynamics {
-        Hydrodynamics {
-            m: k * self.m,
-            i_z: k * self.i_z,
-            x_udot: k * self.x_udot,
-            y_vdot: k * self.y_vdot,
-            n_rdot: k * self.n_rdot,
-            x_u: k * self.x_u,
-            x_uu: k * self.x_uu,
-            y_v: k * self.y_v,
-            y_vv: k * self.y_vv,
-            n_r: k * self.n_r,
-            n_rr: k * self.n_rr,
-        }
-    }
-
-    /// The diagonal of M: m11 = m - X_udot, m22 = m - Y_vdot, m33 = I_z - N_rdot.
-    pub fn m_diag(&self) -> Vector3<f64> {
-        Vector3::new(self.m - self.x_udot, self.m - self.y_vdot, self.i_z - self.n_rdot)
-    }
-
-    /// M = diag(m11, m22, m33).
-    pub fn m_matrix(&self) -> Matrix3<f64> {
-        Matrix3::from_diagonal(&self.m_diag())
-    }
-
-    /// C(nu), skew-symmetric, so that nu^T C(nu) nu = 0.
-    pub fn c_matrix(&self, nu: &Vector3<f64>) -> Matrix3<f64> {
-        let m = self.m_diag();
-        let (u, v) = (nu[0], nu[1]);
-        Matrix3::new(0.0, 0.0, -m[1] * v, 0.0, 0.0, m[0] * u, m[1] * v, -m[0] * u, 0.0)
-    }
-
-    /// D(nu) = diag(X_u + X_u|u| |u|, Y_v + Y_v|v| |v|, N_r + N_r|r| |r|).
-    pub fn d_matrix(&self, nu: &Vector3<f64>) -> Matrix3<f64> {
-        Matrix3::from_diagonal(&Vector3::new(
-            self.x_u + self.x_uu * nu[0].abs(),
-            self.y_v + self.y_vv * nu[1].abs(),
-            self.n_r + self.n_rr * nu[2].abs(),
-        ))
-    }
-
-    /// The kinetic energy 1/2 nu^T M nu (rigid body plus added mass).
-    pub fn kinetic_energy(&self, nu: &Vector3<f64>) -> f64 {
-        0.5 * nu.dot(&(self.m_matrix() * nu))
-    }
-}
+pub use crate::hull::Hydrodynamics;
 
 /// The state: eta = [x, y, psi] in the earth frame, nu = [u, v, r] in the body frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
