@@ -23,6 +23,13 @@ pub struct Hydrodynamics {
 }
 
 impl Hydrodynamics {
+    /// The eleven coefficients in Table 1's order: m, I_z, X_udot, Y_vdot, N_rdot, X_u, X_u|u|,
+    /// Y_v, Y_v|v|, N_r, N_r|r| (the order in which the FMUs declare them).
+    pub fn from_table_order(p: [f64; 11]) -> Self {
+        let [m, i_z, x_udot, y_vdot, n_rdot, x_u, x_uu, y_v, y_vv, n_r, n_rr] = p;
+        Hydrodynamics { m, i_z, x_udot, y_vdot, n_rdot, x_u, x_uu, y_v, y_vv, n_r, n_rr }
+    }
+
     /// Table 1 as this project reads it (see docs/uuv-plant.md for the added-mass signs).
     pub const TABLE_1: Hydrodynamics = Hydrodynamics {
         m: 185.0,

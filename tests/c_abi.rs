@@ -26,7 +26,18 @@ fn lib_path(fmu: &FmuInfo) -> PathBuf {
 
 fn subjects() -> Vec<Subject> {
     FMUS.iter()
-        .map(|fmu| Subject { api: Api::load(&lib_path(fmu)), name: fmu.name, guid: fmu.guid, variables: fmu.variables })
+        .map(|fmu| Subject {
+            api: Api::load(&lib_path(fmu)),
+            name: fmu.name,
+            guid: fmu.guid,
+            variables: fmu.variables,
+            knob: match fmu.name {
+                "MotherSubmarine" => "A_x",
+                "UuvPlant" => "m",
+                "UuvController" => "k6",
+                other => panic!("name a parameter of {other} that shows in its outputs"),
+            },
+        })
         .collect()
 }
 

@@ -74,7 +74,7 @@ impl Model for Probe {
     fn save(&self, out: &mut StateWriter) {
         out.f64(self.x);
     }
-    fn load(&mut self, input: &mut StateReader) -> Result<(), String> {
+    fn load(&mut self, _values: &Values, input: &mut StateReader) -> Result<(), String> {
         self.x = input.f64()?;
         Ok(())
     }
@@ -88,6 +88,7 @@ fn subject() -> Subject {
         name: "Probe",
         guid: uuv_fmi::fmi2::description::guid::<Probe>,
         variables: Probe::variables,
+        knob: "k",
     }
 }
 

@@ -384,7 +384,7 @@ impl<M: Model> Instance<M> {
         core.last_successful_time = r.f64()?;
         core.terminated_by_model = r.bool()?;
         r.f64s_into(core.values.as_mut_slice())?;
-        core.model.load(&mut r)?;
+        core.model.load(&core.values, &mut r)?;
         if r.remaining() != 0 {
             return Err(format!("{} bytes left over after the serialised state", r.remaining()));
         }

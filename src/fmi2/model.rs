@@ -118,8 +118,9 @@ pub trait Model: Clone + Send + 'static {
     /// Write the internal state (everything beyond `values`) for a serialised FMU state.
     fn save(&self, out: &mut StateWriter);
 
-    /// Read back what [`Model::save`] wrote.
-    fn load(&mut self, input: &mut StateReader) -> Result<(), String>;
+    /// Read back what [`Model::save`] wrote; `values` (already restored) holds the parameters
+    /// the model may need to rebuild what it derived from them.
+    fn load(&mut self, values: &Values, input: &mut StateReader) -> Result<(), String>;
 }
 
 /// Little-endian writer for serialised FMU states.

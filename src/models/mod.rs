@@ -1,9 +1,11 @@
 //! The models. Each one declares its variables once and implements [`crate::fmi2::Model`].
 
 pub mod mother_submarine;
+pub mod uuv_controller;
 pub mod uuv_plant;
 
 pub use mother_submarine::MotherSubmarine;
+pub use uuv_controller::UuvController;
 pub use uuv_plant::UuvPlant;
 
 use crate::fmi2::{description, Model, Variable};
@@ -35,4 +37,8 @@ impl FmuInfo {
 }
 
 /// Every FMU this project ships.
-pub const FMUS: &[FmuInfo] = &[FmuInfo::of::<MotherSubmarine>("mother_submarine"), FmuInfo::of::<UuvPlant>("uuv_plant")];
+pub const FMUS: &[FmuInfo] = &[
+    FmuInfo::of::<MotherSubmarine>("mother_submarine"),
+    FmuInfo::of::<UuvPlant>("uuv_plant"),
+    FmuInfo::of::<UuvController>("uuv_controller"),
+];

@@ -180,7 +180,7 @@ U and r (true speed and yaw rate) are diagnostic outputs for plots: the controll
         out.f64(self.psi);
     }
 
-    fn load(&mut self, input: &mut StateReader) -> Result<(), String> {
+    fn load(&mut self, _values: &Values, input: &mut StateReader) -> Result<(), String> {
         self.psi = input.f64()?;
         Ok(())
     }

@@ -75,22 +75,11 @@ const H_MAX: f64 = 0.001;
 /// two thirds of the speed of sound in water.
 const NU_MAX: f64 = 1e3;
 
+/// The Table 1 parameters, in the order of [`Hydrodynamics::from_table_order`].
+const TABLE_1_VARS: [V; 11] = [V::m, V::I_z, V::X_udot, V::Y_vdot, V::N_rdot, V::X_u, V::X_uu, V::Y_v, V::Y_vv, V::N_r, V::N_rr];
+
 fn hydrodynamics(values: &Values) -> Hydrodynamics {
-    let g = |var: V| values.get(var.idx());
-    Hydrodynamics {
-        m: g(V::m),
-        i_z: g(V::I_z),
-        x_udot: g(V::X_udot),
-        y_vdot: g(V::Y_vdot),
-        n_rdot: g(V::N_rdot),
-        x_u: g(V::X_u),
-        x_uu: g(V::X_uu),
-        y_v: g(V::Y_v),
-        y_vv: g(V::Y_vv),
-        n_r: g(V::N_r),
-        n_rr: g(V::N_rr),
-    }
-    .scaled(g(V::scale))
+    Hydrodynamics::from_table_order(TABLE_1_VARS.map(|var| values.get(var.idx()))).scaled(values.get(V::scale.idx()))
 }
 
 /// The inputs held over a communication step.
@@ -202,7 +191,7 @@ with the disturbance of eq. (42)-(43): surge force and yaw moment in, position, 
         out.f64s(self.x.nu.as_slice());
     }
 
-    fn load(&mut self, input: &mut StateReader) -> Result<(), String> {
+    fn load(&mut self, _values: &Values, input: &mut StateReader) -> Result<(), String> {
         let mut x = State { eta: Vector3::zeros(), nu: Vector3::zeros() };
         input.f64s_into(x.eta.as_mut_slice())?;
         input.f64s_into(x.nu.as_mut_slice())?;
@@ -354,7 +343,7 @@ mod tests {
         m.save(&mut w);
         let mut copy = UuvPlant::new();
         let mut r = StateReader::new(&w.bytes);
-        copy.load(&mut r).unwrap();
+        copy.load(&v, &mut r).unwrap();
         assert_eq!(r.remaining(), 0);
         assert_eq!(copy, m);
         let mut m = m;
@@ -362,6 +351,6 @@ mod tests {
         m.do_step(&mut v, 5.0, 0.1).unwrap();
         copy.do_step(&mut v2, 5.0, 0.1).unwrap();
         assert_eq!(v, v2);
-        assert!(UuvPlant::new().load(&mut StateReader::new(&w.bytes[..20])).is_err());
+        assert!(UuvPlant::new().load(&v, &mut StateReader::new(&w.bytes[..20])).is_err());
     }
 }

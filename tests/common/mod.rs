@@ -160,6 +160,8 @@ pub struct Subject {
     pub name: &'static str,
     pub guid: fn() -> String,
     pub variables: fn() -> &'static [Variable],
+    /// A real parameter that visibly changes the outputs (the thread test varies it).
+    pub knob: &'static str,
 }
 
 /// One instance with its own log.
@@ -738,28 +740,38 @@ pub fn check_no_drift(s: &Subject, start: f64) {
 }
 
 /// Several instances, each on its own thread, with different parameters: no interference.
+/// Every input is given a distinct non-zero value, so that the parameter shows in the outputs.
 pub fn check_threads(s: &Subject) {
     let s = *s;
-    let (p, pvar) = (s.variables)().iter().enumerate().find(|(_, v)| v.causality == Causality::Parameter && v.variability == Variability::Tunable && v.ty == VarType::Real).expect("a tunable real parameter");
+    let vars = (s.variables)();
+    let (p, pvar) = vars.iter().enumerate().find(|(_, v)| v.name == s.knob).expect("the knob parameter");
     let p = p as Vr;
+    let inputs: Vec<Vr> = (0..vars.len() as Vr).filter(|&i| vars[i as usize].causality == Causality::Input && vars[i as usize].ty == VarType::Real).collect();
     let run = move |scale: f64| {
         let f = Fmu::new(&s);
-        assert_eq!(f.set_reals(&[p], &[pvar.start * scale + scale]), FMI2_OK);
+        assert_eq!(f.set_reals(&[p], &[pvar.start * scale + scale]), FMI2_OK, "{}", f.log.text());
+        let values: Vec<f64> = (0..inputs.len()).map(|i| 0.1 * (i + 1) as f64).collect();
+        assert_eq!(f.set_reals(&inputs, &values), FMI2_OK);
         f.initialize(0.0);
         let outs = f.outputs();
         let mut trace = Vec::new();
         for n in 0..2000 {
-            assert_eq!(f.step(n as f64 * 0.01, 0.01), FMI2_OK);
+            assert_eq!(f.step(n as f64 * 0.01, 0.01), FMI2_OK, "{}", f.log.text());
             trace.extend(bits(&f.get_reals(&outs).1));
         }
         trace
     };
     let alone: Vec<Vec<u64>> = (1..=4).map(|k| run(k as f64)).collect();
-    let threads: Vec<_> = (1..=4).map(|k| std::thread::spawn(move || run(k as f64))).collect();
+    let threads: Vec<_> = (1..=4)
+        .map(|k| {
+            let run = run.clone();
+            std::thread::spawn(move || run(k as f64))
+        })
+        .collect();
     for (k, t) in threads.into_iter().enumerate() {
         assert_eq!(t.join().unwrap(), alone[k], "instance {k} on a thread differs from its run alone");
     }
-    assert_ne!(alone[0], alone[1], "different parameters must give different runs");
+    assert!(alone[0] != alone[1], "{}: different values of {} must give different runs", s.name, s.knob);
     // One instance handed from thread to thread between calls.
     let f = Fmu::new(&s);
     f.initialize(0.0);

@@ -1,0 +1,277 @@
+//! The paper's controller as a co-simulation FMU: the virtual guidance system (eq. (4)-(7)),
+//! backstepping (eq. (12)-(32)) and the RBF compensation (eq. (33)-(35)) of
+//! [`crate::controller`], with its internal ODE state (guidance, filter, weights) integrated by
+//! RK4 on internal steps of at most `h_max`, the inputs held over the communication step.
+//!
+//! The control forces depend directly on the inputs (eq. (23), (31), (34) are algebraic in the
+//! measured state), so tau_u and tau_r declare all nine inputs as dependencies: after a master
+//! sets the inputs of a communication point, it reads the forces computed from them.
+
+use nalgebra::{DMatrix, DVector, Vector3};
+
+use crate::controller::{Controller, ControllerState, Gains, Inputs, NominalModel, Output, RateSource, Rbf};
+use crate::fmi2::{substeps, Model, ModelError, StateReader, StateWriter, Values, Variable};
+use crate::variables;
+
+const P: NominalModel = NominalModel::TABLE_1;
+
+/// The network size: a structural choice of this FMU (the paper's five neurons).
+pub const NEURONS: usize = 5;
+
+const INPUTS: &[u32] = &[V::x_r.vr(), V::y_r.vr(), V::psi_r.vr(), V::x.vr(), V::y.vr(), V::psi.vr(), V::u.vr(), V::v.vr(), V::r.vr()];
+const TARGET: &[u32] = &[V::x_r.vr(), V::y_r.vr(), V::psi_r.vr()];
+
+variables! {
+    /// The variables of [`UuvController`]; discriminants are the value references.
+    pub enum V {
+        alpha = Variable::real("Guidance gain alpha, eq. (6)-(7) (paper: 0.01)").parameter(0.01).unit("1").min(0.0),
+        l1 = Variable::real("Saturation l_1 of beta_1 (x), eq. (5)-(6) (paper: 3)").parameter(3.0).unit("1").min(0.0),
+        l2 = Variable::real("Saturation l_2 of beta_1 (y), eq. (5)-(6) (paper: 3)").parameter(3.0).unit("1").min(0.0),
+        l3 = Variable::real("Saturation l_3 of beta_1 (psi), eq. (5)-(6) (paper: 0.5)").parameter(0.5).unit("1").min(0.0),
+        k1 = Variable::real("Filter gain k_1 (x) of K in eq. (5), also the level of beta_2 (paper: 5)").parameter(5.0).unit("1").min(0.0),
+        k2 = Variable::real("Filter gain k_2 (y) of K in eq. (5), also the level of beta_2 (paper: 10)").parameter(10.0).unit("1").min(0.0),
+        k3 = Variable::real("Filter gain k_3 (psi) of K in eq. (5), also the level of beta_2 (paper: 0.5)").parameter(0.5).unit("1").min(0.0),
+        k4 = Variable::real("Surge kinematic gain k_4 in u_d, eq. (18) (paper: 0.1)").parameter(0.1).unit("1").min(0.0),
+        k5 = Variable::real("Sway kinematic gain k_5 in alpha_vd, eq. (18) (paper: 0.1)").parameter(0.1).unit("1").min(0.0),
+        k6 = Variable::real("Surge gain k_6 on u_e in tau_u, eq. (23) (paper: 300)").parameter(300.0).unit("1").min(0.0),
+        k7 = Variable::real("Gain k_7 on alpha_ve in r_d, eq. (26) (paper: 4)").parameter(4.0).unit("1").min(0.0),
+        k8 = Variable::real("Yaw gain k_8 on r_e in tau_r, eq. (31) (paper: 200)").parameter(200.0).unit("1").min(0.0),
+        k9 = Variable::real("Leakage k_9 of the surge weights, eq. (34) (paper: 0.02)").parameter(0.02).unit("1").min(0.0),
+        k10 = Variable::real("Leakage k_10 of the yaw weights, eq. (34) (paper: 0.1)").parameter(0.1).unit("1").min(0.0),
+        gamma = Variable::real("Adaptation gain gamma, eq. (34) (paper: 50)").parameter(50.0).unit("1").min(0.0),
+        t_f = Variable::real("Not in the paper: time constant of the filter that estimates r_d' = (r_d - z)/t_f")
+            .parameter(0.05).unit("s").min(0.0),
+        v_min = Variable::real("Not in the paper: below this speed 1/v_p and 1/(v_p cos psi_e) in eq. (26) are regularised")
+            .parameter(0.1).unit("m/s").min(0.0),
+        r_max = Variable::real("Not in the paper: bound on the commanded yaw rate |r_d| (a very large value gives the literal eq. (26))")
+            .parameter(0.5).unit("rad/s").min(0.0),
+        m = Variable::real("Nominal model: mass m, Table 1").parameter(P.m).unit("kg").min(0.0),
+        I_z = Variable::real("Nominal model: moment of inertia I_z, Table 1").parameter(P.i_z).unit("kg.m2").min(0.0),
+        X_udot = Variable::real("Nominal model: surge added mass X_udot (SNAME, negative; Table 1 '230' read as -30)").parameter(P.x_udot).unit("kg"),
+        Y_vdot = Variable::real("Nominal model: sway added mass Y_vdot (SNAME, negative; Table 1 '280' read as -80)").parameter(P.y_vdot).unit("kg"),
+        N_rdot = Variable::real("Nominal model: yaw added inertia N_rdot (SNAME, negative; Table 1 '230' read as -30)").parameter(P.n_rdot).unit("kg.m2"),
+        X_u = Variable::real("Nominal model: surge linear drag X_u, Table 1").parameter(P.x_u).unit("kg/s").min(0.0),
+        X_uu = Variable::real("Nominal model: surge quadratic drag X_u|u|, Table 1").parameter(P.x_uu).unit("kg/m").min(0.0),
+        Y_v = Variable::real("Nominal model: sway linear drag Y_v, Table 1").parameter(P.y_v).unit("kg/s").min(0.0),
+        Y_vv = Variable::real("Nominal model: sway quadratic drag Y_v|v|, Table 1").parameter(P.y_vv).unit("kg/m").min(0.0),
+        N_r = Variable::real("Nominal model: yaw linear drag N_r, Table 1").parameter(P.n_r).unit("kg.m2/s").min(0.0),
+        N_rr = Variable::real("Nominal model: yaw quadratic drag N_r|r|, Table 1").parameter(P.n_rr).unit("kg.m2").min(0.0),
+        c_1 = Variable::real("RBF neuron 1: centre [c_1, c_1, c_1, c_1] in xi = [x_e, u_e, alpha_ve, r_e] (paper: 1)").parameter(1.0),
+        c_2 = Variable::real("RBF neuron 2: centre [c_2, c_2, c_2, c_2] (paper: 1)").parameter(1.0),
+        c_3 = Variable::real("RBF neuron 3: centre [c_3, c_3, c_3, c_3] (paper: 1)").parameter(1.0),
+        c_4 = Variable::real("RBF neuron 4: centre [c_4, c_4, c_4, c_4] (paper: 1)").parameter(1.0),
+        c_5 = Variable::real("RBF neuron 5: centre [c_5, c_5, c_5, c_5] (paper: 1)").parameter(1.0),
+        b_1 = Variable::real("RBF neuron 1: width b_1, phi = exp(-|xi - c|^2 / b^2) (paper: 10)").parameter(10.0).min(0.0),
+        b_2 = Variable::real("RBF neuron 2: width b_2 (paper: 10)").parameter(10.0).min(0.0),
+        b_3 = Variable::real("RBF neuron 3: width b_3 (paper: 10)").parameter(10.0).min(0.0),
+        b_4 = Variable::real("RBF neuron 4: width b_4 (paper: 10)").parameter(10.0).min(0.0),
+        b_5 = Variable::real("RBF neuron 5: width b_5 (paper: 10)").parameter(10.0).min(0.0),
+        rbf_on = Variable::boolean("RBF compensation on (the paper); off holds both weight vectors at zero, so f_hat = 0").parameter(1.0),
+        h_max = Variable::real("Largest internal RK4 step of the controller's ODE state").parameter(0.01).unit("s").min(1e-6).max(1.0),
+        x_r = Variable::real("Mother submarine: position x_r (earth frame)").input(0.0).unit("m"),
+        y_r = Variable::real("Mother submarine: position y_r (earth frame)").input(0.0).unit("m"),
+        psi_r = Variable::real("Mother submarine: heading psi_r").input(0.0).unit("rad"),
+        x = Variable::real("Vehicle: position x (earth frame)").input(0.0).unit("m"),
+        y = Variable::real("Vehicle: position y (earth frame)").input(0.0).unit("m"),
+        psi = Variable::real("Vehicle: heading psi").input(0.0).unit("rad"),
+        u = Variable::real("Vehicle: surge speed u (body frame)").input(0.0).unit("m/s"),
+        v = Variable::real("Vehicle: sway speed v (body frame)").input(0.0).unit("m/s"),
+        r = Variable::real("Vehicle: yaw rate r").input(0.0).unit("rad/s"),
+        tau_u = Variable::real("Surge force tau_u, eq. (34)").output().unit("N").depends_on(INPUTS),
+        tau_r = Variable::real("Yaw moment tau_r, eq. (34)").output().unit("N.m").depends_on(INPUTS),
+        x_v = Variable::real("Diagnostic: virtual guidance position x_v, eq. (6)").output().unit("m"),
+        y_v = Variable::real("Diagnostic: virtual guidance position y_v, eq. (6)").output().unit("m"),
+        psi_v = Variable::real("Diagnostic: course of the virtual point psi_v = atan2(y_v', x_v'), eq. (13)").output().unit("rad").depends_on(TARGET),
+        v_p = Variable::real("Diagnostic: speed of the virtual point v_p, eq. (14)").output().unit("m/s").depends_on(TARGET),
+        x_e = Variable::real("Diagnostic: body-frame error x_e, eq. (12)").output().unit("m").depends_on(INPUTS),
+        y_e = Variable::real("Diagnostic: body-frame error y_e, eq. (12)").output().unit("m").depends_on(INPUTS),
+        psi_e = Variable::real("Diagnostic: heading error psi_e = psi - psi_v, eq. (12)").output().unit("rad").depends_on(INPUTS),
+        u_e = Variable::real("Diagnostic: surge speed error u_e = u - u_d, eq. (19)").output().unit("m/s").depends_on(INPUTS),
+        alpha_ve = Variable::real("Diagnostic: alpha_ve = alpha_v - alpha_vd, eq. (19)").output().unit("m/s").depends_on(INPUTS),
+        r_e = Variable::real("Diagnostic: yaw rate error r_e = r - r_d, eq. (27)").output().unit("rad/s").depends_on(INPUTS),
+        u_d = Variable::real("Diagnostic: desired surge speed u_d, eq. (18)").output().unit("m/s").depends_on(INPUTS),
+        r_d = Variable::real("Diagnostic: desired yaw rate r_d, eq. (26)").output().unit("rad/s").depends_on(INPUTS),
+        u_d_dot = Variable::real("Diagnostic: u_d' as used in tau_u").output().unit("m/s2").depends_on(INPUTS),
+        r_d_dot = Variable::real("Diagnostic: r_d' as used in tau_r (filtered)").output().unit("rad/s2").depends_on(INPUTS),
+        f_hat_1 = Variable::real("Diagnostic: RBF estimate f1^ = theta_1^T phi(xi) of the surge uncertainty, eq. (34)").output().unit("N").depends_on(INPUTS),
+        f_hat_2 = Variable::real("Diagnostic: RBF estimate f2^ = theta_2^T phi(xi) of the yaw uncertainty, eq. (34)").output().unit("N.m").depends_on(INPUTS),
+        theta_1_norm = Variable::real("Diagnostic: |theta_1^|, the surge weights' norm").output().unit("1"),
+        theta_2_norm = Variable::real("Diagnostic: |theta_2^|, the yaw weights' norm").output().unit("1"),
+    }
+}
+
+fn gains(v: &Values) -> Gains {
+    let g = |var: V| v.get(var.idx());
+    Gains {
+        alpha: g(V::alpha),
+        l: Vector3::new(g(V::l1), g(V::l2), g(V::l3)),
+        k: Vector3::new(g(V::k1), g(V::k2), g(V::k3)),
+        k4: g(V::k4),
+        k5: g(V::k5),
+        k6: g(V::k6),
+        k7: g(V::k7),
+        k8: g(V::k8),
+        k9: g(V::k9),
+        k10: g(V::k10),
+        gamma: g(V::gamma),
+        t_f: g(V::t_f),
+        v_min: g(V::v_min),
+        r_max: g(V::r_max),
+    }
+}
+
+/// The nominal model's parameters, in the order of [`NominalModel::from_table_order`].
+const TABLE_1_VARS: [V; 11] = [V::m, V::I_z, V::X_udot, V::Y_vdot, V::N_rdot, V::X_u, V::X_uu, V::Y_v, V::Y_vv, V::N_r, V::N_rr];
+
+fn nominal(v: &Values) -> NominalModel {
+    NominalModel::from_table_order(TABLE_1_VARS.map(|var| v.get(var.idx())))
+}
+
+fn rbf(v: &Values) -> Result<Rbf, ModelError> {
+    let c = [V::c_1, V::c_2, V::c_3, V::c_4, V::c_5].map(|var| v.get(var.idx()));
+    let b = [V::b_1, V::b_2, V::b_3, V::b_4, V::b_5].map(|var| v.get(var.idx()));
+    Rbf::new(DMatrix::from_fn(NEURONS, 4, |i, _| c[i]), DVector::from_column_slice(&b)).map_err(|e| ModelError::Error(e.to_string()))
+}
+
+fn controller(v: &Values) -> Result<Controller, ModelError> {
+    Controller::new(gains(v), nominal(v), rbf(v)?).map_err(|e| ModelError::Error(format!("UuvController parameters: {e}")))
+}
+
+fn inputs(v: &Values) -> Inputs {
+    let g = |var: V| v.get(var.idx());
+    Inputs {
+        eta_r: Vector3::new(g(V::x_r), g(V::y_r), g(V::psi_r)),
+        eta: Vector3::new(g(V::x), g(V::y), g(V::psi)),
+        nu: Vector3::new(g(V::u), g(V::v), g(V::r)),
+    }
+}
+
+/// The controller and its ODE state, `x` in the layout of [`ControllerState::to_vector`].
+#[derive(Clone, Debug)]
+pub struct UuvController {
+    law: Controller,
+    x: DVector<f64>,
+    rbf_on: bool,
+}
+
+impl UuvController {
+    fn state(&self, x: &DVector<f64>) -> Result<ControllerState, ModelError> {
+        ControllerState::from_slice(x.as_slice(), NEURONS).map_err(|e| ModelError::Error(e.to_string()))
+    }
+
+    fn evaluate(&self, inp: &Inputs, x: &DVector<f64>, t: f64) -> Result<Output, ModelError> {
+        let state = self.state(x)?;
+        self.law.evaluate(inp, &state, &RateSource::Estimated).map_err(|e| ModelError::Error(format!("at t = {t}: {e}")))
+    }
+
+    /// The state's derivative; with the RBF off, the weights do not move.
+    fn rate(&self, inp: &Inputs, x: &DVector<f64>, t: f64) -> Result<DVector<f64>, ModelError> {
+        let mut dx = self.evaluate(inp, x, t)?.state_dot;
+        if !self.rbf_on {
+            dx.rows_mut(6, 2 * NEURONS).fill(0.0);
+        }
+        Ok(dx)
+    }
+
+    fn write_outputs(&self, values: &mut Values, t: f64) -> Result<(), ModelError> {
+        let out = self.evaluate(&inputs(values), &self.x, t)?;
+        let s = &out.signals;
+        let n = NEURONS;
+        let norm = |from: usize| self.x.rows(from, n).norm();
+        let set = [
+            (V::tau_u, out.tau_u),
+            (V::tau_r, out.tau_r),
+            (V::x_v, self.x[0]),
+            (V::y_v, self.x[1]),
+            (V::psi_v, s.course.psi_v),
+            (V::v_p, s.course.v_p),
+            (V::x_e, s.errors.x_e),
+            (V::y_e, s.errors.y_e),
+            (V::psi_e, s.errors.psi_e),
+            (V::u_e, s.u_e),
+            (V::alpha_ve, s.alpha_ve),
+            (V::r_e, s.r_e),
+            (V::u_d, s.u_d),
+            (V::r_d, s.r_d),
+            (V::u_d_dot, s.u_d_dot),
+            (V::r_d_dot, s.r_d_dot),
+            (V::f_hat_1, s.f1_hat),
+            (V::f_hat_2, s.f2_hat),
+            (V::theta_1_norm, norm(6)),
+            (V::theta_2_norm, norm(6 + n)),
+        ];
+        for (var, value) in set {
+            values.set(var.idx(), value);
+        }
+        Ok(())
+    }
+}
+
+impl Model for UuvController {
+    const MODEL_NAME: &'static str = "UuvController";
+    const DESCRIPTION: &'static str = "The tracking controller of Xu, Wang, Zhang (2015): virtual guidance from the mother \
+submarine's position and heading only, backstepping for the underactuated UUV, RBF compensation of model error and disturbance";
+    const VERSION: &'static str = "1.0.0";
+    const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 300.0, 0.01);
+    const DOCUMENTATION_HTML: &'static str = include_str!("uuv_controller.html");
+
+    fn variables() -> &'static [Variable] {
+        V::ALL
+    }
+
+    fn new() -> Self {
+        UuvController { law: Controller::paper(), x: DVector::zeros(ControllerState::len(NEURONS)), rbf_on: true }
+    }
+
+    /// The guidance starts on the target, eta_v(0) = eta_r(0), e~(0) = 0; zero weights; the
+    /// r_d filter at the first r_d (the paper is silent; see docs/paper-reconstruction.md).
+    fn initialize(&mut self, values: &mut Values, t0: f64) -> Result<(), ModelError> {
+        self.law = controller(values)?;
+        self.rbf_on = values.get_bool(V::rbf_on.idx());
+        let inp = inputs(values);
+        let start = self.law.initial_state(&inp.eta_r, &inp).map_err(|e| ModelError::Error(format!("initialisation: {e}")))?;
+        self.x = start.to_vector();
+        self.write_outputs(values, t0)
+    }
+
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
+        let inp = inputs(values);
+        let (n, dt) = substeps(h, values.get(V::h_max.idx()));
+        let mut x = self.x.clone();
+        for i in 0..n {
+            let ti = t + i as f64 * dt;
+            let k1 = self.rate(&inp, &x, ti)?;
+            let k2 = self.rate(&inp, &(&x + &k1 * (0.5 * dt)), ti + 0.5 * dt)?;
+            let k3 = self.rate(&inp, &(&x + &k2 * (0.5 * dt)), ti + 0.5 * dt)?;
+            let k4 = self.rate(&inp, &(&x + &k3 * dt), ti + dt)?;
+            x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+        }
+        if let Some(bad) = x.iter().position(|v| !v.is_finite()) {
+            return Err(ModelError::Error(format!("controller state entry {bad} became {} in the step from t = {t}", x[bad])));
+        }
+        let before = std::mem::replace(&mut self.x, x);
+        if let Err(e) = self.write_outputs(values, t + h) {
+            self.x = before;
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    fn refresh_outputs(&mut self, values: &mut Values, t: f64) -> Result<(), ModelError> {
+        self.write_outputs(values, t)
+    }
+
+    fn save(&self, out: &mut StateWriter) {
+        out.f64s(self.x.as_slice());
+    }
+
+    fn load(&mut self, values: &Values, input: &mut StateReader) -> Result<(), String> {
+        // A state saved before initialisation may hold parameters not yet checked: then the
+        // law is rebuilt (and checked) when initialisation ends, as for a fresh instance.
+        if let Ok(law) = controller(values) {
+            self.law = law;
+        }
+        self.rbf_on = values.get_bool(V::rbf_on.idx());
+        input.f64s_into(self.x.as_mut_slice())
+    }
+}
