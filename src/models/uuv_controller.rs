@@ -66,6 +66,8 @@ variables! {
         b_3 = Variable::real("RBF neuron 3: width b_3 (paper: 10)").parameter(10.0).min(0.0),
         b_4 = Variable::real("RBF neuron 4: width b_4 (paper: 10)").parameter(10.0).min(0.0),
         b_5 = Variable::real("RBF neuron 5: width b_5 (paper: 10)").parameter(10.0).min(0.0),
+        guidance_start = Variable::integer("Where the virtual guidance starts (the paper is silent): 0 on the target, eta_v(0) = eta_r(0); 1 on the vehicle, eta_v(0) = eta(0)")
+            .parameter(0.0).min(0.0).max(1.0),
         rbf_on = Variable::boolean("RBF compensation on (the paper); off holds both weight vectors at zero, so f_hat = 0").parameter(1.0),
         h_max = Variable::real("Largest internal RK4 step of the controller's ODE state").parameter(0.01).unit("s").min(1e-6).max(1.0),
         x_r = Variable::real("Mother submarine: position x_r (earth frame)").input(0.0).unit("m"),
@@ -223,13 +225,15 @@ submarine's position and heading only, backstepping for the underactuated UUV, R
         UuvController { law: Controller::paper(), x: DVector::zeros(ControllerState::len(NEURONS)), rbf_on: true }
     }
 
-    /// The guidance starts on the target, eta_v(0) = eta_r(0), e~(0) = 0; zero weights; the
-    /// r_d filter at the first r_d (the paper is silent; see docs/paper-reconstruction.md).
+    /// The guidance starts on the target, eta_v(0) = eta_r(0) (or on the vehicle, by
+    /// `guidance_start`), e~(0) = 0; zero weights; the r_d filter at the first r_d (the paper
+    /// is silent; see docs/paper-reconstruction.md).
     fn initialize(&mut self, values: &mut Values, t0: f64) -> Result<(), ModelError> {
         self.law = controller(values)?;
         self.rbf_on = values.get_bool(V::rbf_on.idx());
         let inp = inputs(values);
-        let start = self.law.initial_state(&inp.eta_r, &inp).map_err(|e| ModelError::Error(format!("initialisation: {e}")))?;
+        let eta_v0 = if values.get_int(V::guidance_start.idx()) == 1 { inp.eta } else { inp.eta_r };
+        let start = self.law.initial_state(&eta_v0, &inp).map_err(|e| ModelError::Error(format!("initialisation: {e}")))?;
         self.x = start.to_vector();
         self.write_outputs(values, t0)
     }
