@@ -1,0 +1,598 @@
+"""The paper's closed loop through fmpy: MotherSubmarine -> UuvController -> UuvPlant.
+
+Three FMI 2.0 co-simulation FMUs (dist/MotherSubmarine.fmu, dist/UuvController.fmu,
+dist/UuvPlant.fmu), each an fmpy FMU2Slave, are stepped together on a fixed communication grid
+t_k = start + k * step, k = 0..N (the time is computed, never accumulated). Scenarios are data
+(examples/scenarios.json): start-value overrides by variable name for each FMU.
+
+Master algorithm (also in docs/closed-loop.md):
+
+Initialisation
+  1. instantiate the three FMUs, setupExperiment(startTime), enterInitializationMode on all;
+  2. set the scenario's parameter overrides (Real, Boolean, Integer by the declared type);
+  3. read the submarine's outputs (x, y, psi) and the plant's outputs (x, y, psi, u, v, r),
+     which both compute in Initialization Mode from their start values, and set all nine of
+     the controller's inputs from them: the controller starts its virtual guidance point on the
+     target's initial position and heading;
+  4. exitInitializationMode on all three.
+
+At each communication point t_k, k = 0..N
+  1. read the submarine's outputs and the plant's outputs at t_k (neither has direct
+     feed-through: they are states at t_k);
+  2. set the controller's nine inputs x_r, y_r, psi_r, x, y, psi, u, v, r;
+  3. read tau_u, tau_r and the diagnostics: the controller has direct feed-through from its
+     inputs, so this tau is computed from the measurements at t_k (no lag);
+  4. set the plant's inputs tau_u, tau_r;
+  5. record row k;
+  6. unless k = N, doStep all three from t_k to t_{k+1} (the order does not matter: every
+     coupling value was exchanged in steps 1-4).
+
+What is held: over [t_k, t_{k+1}) the plant integrates with tau_u, tau_r held at their t_k
+values (zero-order hold; F_x, F_y, M_z stay 0) and the controller integrates its guidance,
+RBF and filter states with its nine inputs held at their t_k values. Nothing lags a step: row
+k's tau is computed from row k's measurements and is the force applied over [t_k, t_{k+1}).
+
+Every FMI call is status-checked (fmpy raises on fmi2Discard, fmi2Error, fmi2Fatal) and every
+value read is checked for NaN/inf; a failure stops the run with a `LoopError` naming the FMU, the
+call, the time and the FMU's last log messages.
+
+API (the tests and the NumPy reference rely on it): `Scenario`, `load_scenarios`, `run`,
+`metrics`, `write_csv`, `plot`.
+
+Usage: python examples/uuv_loop.py [SCENARIO] [--dist DIR]   (runs one scenario, prints metrics)
+"""
+
+from __future__ import annotations
+
+import atexit
+import collections
+import ctypes
+import dataclasses
+import itertools
+import json
+import math
+import pathlib
+import shutil
+import sys
+import tempfile
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (
+    FMU2Slave,
+    defaultCallbacks,
+    fmi2Boolean,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2Integer,
+    fmi2Real,
+    fmi2ValueReference,
+)
+
+REPO = pathlib.Path(__file__).resolve().parent.parent
+DEFAULT_SCENARIOS = REPO / "examples" / "scenarios.json"
+DEFAULT_DIST = REPO / "dist"
+
+# Renaming of the submarine's outputs in the result.
+TARGET_OUTPUTS = {"x": "x_r", "y": "y_r", "psi": "psi_r", "U": "U_r", "r": "r_r"}
+PLANT_OUTPUTS = ["x", "y", "psi", "u", "v", "r", "tau_d1", "tau_d2", "tau_d3"]
+CONTROLLER_INPUTS = ["x_r", "y_r", "psi_r", "x", "y", "psi", "u", "v", "r"]
+HULL = ["m", "I_z", "X_udot", "Y_vdot", "N_rdot", "X_u", "X_uu", "Y_v", "Y_vv", "N_r", "N_rr"]
+
+
+class LoopError(RuntimeError):
+    """The closed loop could not go on: which FMU, which call, at what time, and why."""
+
+
+@dataclasses.dataclass
+class Scenario:
+    """One closed-loop run: its grid and the start-value overrides of each FMU, by name."""
+
+    name: str
+    stop_time: float = 300.0
+    step: float = 0.01
+    target: dict = dataclasses.field(default_factory=dict)
+    plant: dict = dataclasses.field(default_factory=dict)
+    controller: dict = dataclasses.field(default_factory=dict)
+    description: str = ""
+
+
+def load_scenarios(path=DEFAULT_SCENARIOS) -> dict[str, Scenario]:
+    """The scenarios of a JSON file {name: {stop_time, step, target, plant, controller,
+    description}} (every key optional); keys starting with "_" are comments."""
+    with open(path, encoding="utf-8") as f:
+        data = json.load(f)
+    allowed = {f.name for f in dataclasses.fields(Scenario)} - {"name"}
+    scenarios = {}
+    for name, spec in data.items():
+        if name.startswith("_"):
+            continue
+        unknown = set(spec) - allowed
+        if unknown:
+            raise ValueError(f"{path}: scenario {name!r} has unknown keys {sorted(unknown)}")
+        sc = Scenario(name=name, **spec)
+        n = round(sc.stop_time / sc.step)
+        if not (sc.step > 0 and n >= 1 and math.isclose(n * sc.step, sc.stop_time, rel_tol=1e-9)):
+            raise ValueError(f"{path}: scenario {name!r}: stop_time {sc.stop_time} is not a multiple of step {sc.step}")
+        scenarios[name] = sc
+    return scenarios
+
+
+# ---------------------------------------------------------------------------------------------
+# FMUs
+
+
+_EXTRACTED: dict = {}
+
+
+def _cleanup_extracted():
+    for _, unzipdir in _EXTRACTED.values():
+        shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+atexit.register(_cleanup_extracted)
+
+
+def _unpacked(fmu_path: pathlib.Path):
+    """(model description, unzip directory) of an FMU, extracted once per process (again only if
+    the file changed, e.g. rebuilt)."""
+    if not fmu_path.is_file():
+        raise LoopError(f"{fmu_path} is missing: run `cargo run --release -p fmu-build` first")
+    st = fmu_path.stat()
+    key = (str(fmu_path.resolve()), st.st_mtime_ns, st.st_size)
+    if key not in _EXTRACTED:
+        unzipdir = extract(str(fmu_path), unzipdir=tempfile.mkdtemp(prefix=f"{fmu_path.stem}_"))
+        _EXTRACTED[key] = (read_model_description(str(fmu_path)), unzipdir)
+    return _EXTRACTED[key]
+
+
+_LOGS: dict = {}  # instance name -> its last log messages
+
+
+def _log_message(component, instance, status, category, message):
+    name = instance.decode("utf-8", "replace") if instance else "?"
+    text = message.decode("utf-8", "replace") if message else ""
+    _LOGS.setdefault(name, collections.deque(maxlen=8)).append(text)
+    if status == 1:  # fmi2Warning: worth seeing, but not an error
+        print(f"[{name} warning] {text}", file=sys.stderr)
+
+
+# One callback structure for every instance: fmpy's native proxy (which formats the printf
+# arguments) keeps one Python logger per process, so the messages are told apart by the
+# instance name the FMU passes.
+_CALLBACKS = fmi2CallbackFunctions()
+_CALLBACKS.logger = fmi2CallbackLoggerTYPE(_log_message)
+_CALLBACKS.allocateMemory = defaultCallbacks.allocateMemory
+_CALLBACKS.freeMemory = defaultCallbacks.freeMemory
+try:
+    from fmpy.logging import addLoggerProxy
+
+    addLoggerProxy(ctypes.byref(_CALLBACKS))
+except (ImportError, OSError, AttributeError):
+    pass
+_INSTANCES = itertools.count()
+
+
+class _Unit:
+    """One FMU instance with fixed value-reference arrays, status-checked calls and its log."""
+
+    def __init__(self, fmu_path: pathlib.Path, label: str):
+        self.label = label
+        self.md, unzipdir = _unpacked(fmu_path)
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.instance_name = f"{label}#{next(_INSTANCES)}"
+        self.log = _LOGS.setdefault(self.instance_name, collections.deque(maxlen=8))
+        self.t = float("nan")
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipdir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.instance_name)
+        self.instantiated = False
+        self.initialized = False
+
+    def fail(self, what: str, why: str):
+        log = "; ".join(self.log) if self.log else "(no log message)"
+        raise LoopError(f"{self.label}: {what} at t = {self.t:.6g} s: {why.rstrip('.')}. FMU log: {log}")
+
+    def call(self, what: str, fn, *args):
+        try:
+            return fn(*args)
+        except FMICallException as e:
+            self.fail(what, str(e))
+
+    def vrs(self, names, causality=None):
+        missing = [n for n in names if n not in self.vars]
+        if missing:
+            raise LoopError(f"{self.label} ({self.md.modelName}) has no variable(s) {missing}")
+        if causality:
+            wrong = [n for n in names if self.vars[n].causality != causality]
+            if wrong:
+                raise LoopError(f"{self.label}: {wrong} are not {causality}s")
+        return [self.vars[n].valueReference for n in names]
+
+    def reader(self, names):
+        """A function returning the current values of `names` (Real) as a NumPy array."""
+        n = len(names)
+        vr = (fmi2ValueReference * n)(*self.vrs(names))
+        buf = (fmi2Real * n)()
+        view = np.frombuffer(buf, dtype=np.float64)
+        get = self.fmu.fmi2GetReal
+        comp = self.fmu.component
+
+        def read():
+            self.call("fmi2GetReal", get, comp, vr, n, buf)
+            if not np.all(np.isfinite(view)):
+                bad = [names[i] for i in np.flatnonzero(~np.isfinite(view))]
+                self.fail("fmi2GetReal", f"non-finite output {bad}")
+            return view.copy()
+
+        return read
+
+    def writer(self, names):
+        """A function setting the Reals `names` from a sequence of floats."""
+        n = len(names)
+        vr = (fmi2ValueReference * n)(*self.vrs(names, causality="input"))
+        buf = (fmi2Real * n)()
+        view = np.frombuffer(buf, dtype=np.float64)
+        set_ = self.fmu.fmi2SetReal
+        comp = self.fmu.component
+
+        def write(values):
+            view[:] = values
+            self.call("fmi2SetReal", set_, comp, vr, n, buf)
+
+        return write
+
+    def set_start_values(self, overrides: dict):
+        for name, value in overrides.items():
+            if name not in self.vars:
+                raise LoopError(f"{self.label} ({self.md.modelName}) has no variable {name!r} (scenario override)")
+            v = self.vars[name]
+            vr = (fmi2ValueReference * 1)(v.valueReference)
+            if v.type == "Boolean":
+                if not isinstance(value, bool):
+                    raise LoopError(f"{self.label}.{name} is Boolean, the scenario gives {value!r}")
+                self.call(f"fmi2SetBoolean({name})", self.fmu.fmi2SetBoolean, self.fmu.component, vr, 1,
+                          (fmi2Boolean * 1)(value))
+            elif v.type in ("Integer", "Enumeration"):
+                self.call(f"fmi2SetInteger({name})", self.fmu.fmi2SetInteger, self.fmu.component, vr, 1,
+                          (fmi2Integer * 1)(int(value)))
+            elif v.type == "Real":
+                self.call(f"fmi2SetReal({name})", self.fmu.fmi2SetReal, self.fmu.component, vr, 1,
+                          (fmi2Real * 1)(float(value)))
+            else:
+                raise LoopError(f"{self.label}.{name}: cannot set a {v.type}")
+
+    def start_value(self, name: str, overrides: dict) -> float:
+        """The value a parameter has in the run: the scenario's override or the declared start."""
+        if name in overrides:
+            return float(overrides[name])
+        start = self.vars[name].start
+        if start is None:
+            raise LoopError(f"{self.label}.{name} has no start value")
+        return float(start == "true") if start in ("true", "false") else float(start)
+
+    def instantiate(self, start_time: float):
+        self.t = start_time
+        try:
+            self.fmu.instantiate(callbacks=_CALLBACKS)
+        except Exception as e:  # fmpy raises a bare Exception when fmi2Instantiate returns NULL
+            self.fail("fmi2Instantiate", str(e))
+        self.instantiated = True
+        self.call("fmi2SetupExperiment", self.fmu.setupExperiment, None, start_time)
+        self.call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
+
+    def exit_initialization(self):
+        self.call("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
+        self.initialized = True
+
+    def close(self):
+        if self.initialized:
+            try:
+                self.fmu.terminate()
+            except FMICallException:
+                pass  # e.g. in the Error state, where only freeInstance is allowed
+        if self.instantiated:
+            self.fmu.freeInstance()
+        self.instantiated = self.initialized = False
+        _LOGS.pop(self.instance_name, None)
+
+
+# ---------------------------------------------------------------------------------------------
+# The master
+
+
+def run(scenario: Scenario, dist=DEFAULT_DIST) -> dict[str, np.ndarray]:
+    """Runs `scenario` and returns every signal at t_k = k step, k = 0..N (row 0: after
+    initialisation). Keys: time; x_r, y_r, psi_r, U_r, r_r (submarine); x, y, psi, u, v, r,
+    tau_d1..3 (plant); every controller output by its own name; f1, f2 (the actual uncertainty
+    of eq. (33), computed from the recorded signals and the scenario's true and nominal
+    parameters, see `uncertainty`)."""
+    dist = pathlib.Path(dist)
+    start, h = 0.0, float(scenario.step)
+    n_steps = round(scenario.stop_time / h)
+
+    target = _Unit(dist / "MotherSubmarine.fmu", "MotherSubmarine")
+    plant = _Unit(dist / "UuvPlant.fmu", "UuvPlant")
+    ctrl = _Unit(dist / "UuvController.fmu", "UuvController")
+    units = (target, plant, ctrl)
+    ctrl_outputs = [v.name for v in ctrl.md.modelVariables if v.causality == "output"]
+    for name in ("tau_u", "tau_r"):
+        if name not in ctrl_outputs:
+            raise LoopError(f"UuvController has no output {name!r} (outputs: {ctrl_outputs})")
+    ctrl_outputs = ["tau_u", "tau_r"] + [n for n in ctrl_outputs if n not in ("tau_u", "tau_r")]
+
+    names = ["time"] + list(TARGET_OUTPUTS.values()) + PLANT_OUTPUTS + ctrl_outputs
+    rows = np.empty((n_steps + 1, len(names)))
+    i_target, i_plant = 1, 1 + len(TARGET_OUTPUTS)
+    i_ctrl = i_plant + len(PLANT_OUTPUTS)
+
+    try:
+        for unit in units:
+            unit.instantiate(start)
+        target.set_start_values(scenario.target)
+        plant.set_start_values(scenario.plant)
+        ctrl.set_start_values(scenario.controller)
+
+        read_target = target.reader(list(TARGET_OUTPUTS))
+        read_plant = plant.reader(PLANT_OUTPUTS)
+        read_ctrl = ctrl.reader(ctrl_outputs)
+        write_ctrl = ctrl.writer(CONTROLLER_INPUTS)
+        write_tau = plant.writer(["tau_u", "tau_r"])
+        steps = [(u, u.fmu.fmi2DoStep, u.fmu.component) for u in units]
+
+        # Initialisation: the controller's inputs, hence its initial guidance state, from the
+        # submarine's and the plant's initial outputs.
+        y_t, y_p = read_target(), read_plant()
+        write_ctrl(np.concatenate([y_t[:3], y_p[:6]]))
+        for unit in units:
+            unit.exit_initialization()
+
+        for k in range(n_steps + 1):
+            t = start + k * h
+            y_t = read_target()
+            y_p = read_plant()
+            write_ctrl(np.concatenate([y_t[:3], y_p[:6]]))
+            y_c = read_ctrl()
+            write_tau(y_c[:2])
+            row = rows[k]
+            row[0] = t
+            row[i_target:i_plant] = y_t
+            row[i_plant:i_ctrl] = y_p
+            row[i_ctrl:] = y_c
+            if k == n_steps:
+                break
+            for unit, do_step, comp in steps:
+                unit.t = t
+                unit.call(f"fmi2DoStep({t:.6g}, {h})", do_step, comp, t, h, 1)
+            for unit in units:
+                unit.t = start + (k + 1) * h
+    finally:
+        for unit in units:
+            unit.close()
+
+    res = {name: rows[:, j].copy() for j, name in enumerate(names)}
+    truth = {p: plant.start_value(p, scenario.plant) for p in HULL}
+    scale = plant.start_value("scale", scenario.plant)
+    truth = {p: scale * v for p, v in truth.items()}
+    nominal = {p: ctrl.start_value(p, scenario.controller) for p in HULL}
+    res["f1"], res["f2"] = uncertainty(res, truth, nominal)
+    return res
+
+
+def uncertainty(res, truth: dict, nominal: dict):
+    """f1, f2 of eq. (33) along a run: the model error and disturbance that the RBF estimates
+    f_hat_1, f_hat_2 should approximate (signs as in docs/paper-reconstruction.md, section 7, so
+    that m11 u_e' = -x_e - k6 u_e + f_hat_1 - f1):
+
+        f1 = -(m11^0 - m11) u_d' + (m22^0 - m22) v r - (d11^0 - d11) u - tau_d1
+        f2 = -(m33^0 - m33) r_d' + (m11^0 - m22^0 - m11 + m22) u v - (d33^0 - d33) r - tau_d3
+
+    `truth` is the plant's hull parameters (already times `scale`), `nominal` the controller's;
+    the d_ii are evaluated at the recorded |u|, |r|, u_d' and r_d' are the controller's."""
+
+    def diag(p):
+        return p["m"] - p["X_udot"], p["m"] - p["Y_vdot"], p["I_z"] - p["N_rdot"]
+
+    m11, m22, m33 = diag(truth)
+    n11, n22, n33 = diag(nominal)
+    u, v, r = res["u"], res["v"], res["r"]
+    d11 = truth["X_u"] + truth["X_uu"] * np.abs(u)
+    d33 = truth["N_r"] + truth["N_rr"] * np.abs(r)
+    e11 = nominal["X_u"] + nominal["X_uu"] * np.abs(u)
+    e33 = nominal["N_r"] + nominal["N_rr"] * np.abs(r)
+    f1 = -(n11 - m11) * res["u_d_dot"] + (n22 - m22) * v * r - (e11 - d11) * u - res["tau_d1"]
+    f2 = -(n33 - m33) * res["r_d_dot"] + (n11 - n22 - m11 + m22) * u * v - (e33 - d33) * r - res["tau_d3"]
+    return f1, f2
+
+
+# ---------------------------------------------------------------------------------------------
+# Metrics, CSV, figures
+
+
+def distances(res):
+    """UUV-submarine, UUV-guidance and guidance-submarine distances (m)."""
+    return (np.hypot(res["x"] - res["x_r"], res["y"] - res["y_r"]),
+            np.hypot(res["x"] - res["x_v"], res["y"] - res["y_v"]),
+            np.hypot(res["x_v"] - res["x_r"], res["y_v"] - res["y_r"]))
+
+
+def settling_time(t, d, tol):
+    """The time after which d stays <= tol to the end of the run; None if it ends above tol."""
+    above = np.flatnonzero(d > tol)
+    if above.size == 0:
+        return float(t[0])
+    if above[-1] == len(d) - 1:
+        return None
+    return float(t[above[-1] + 1])
+
+
+def _rms(x):
+    return float(np.sqrt(np.mean(x**2))) if x.size else float("nan")
+
+
+def metrics(res) -> dict:
+    """The table of docs/results.md for one run (distances in m, forces in N, N.m, times in s;
+    a settling time is None when the distance ends above the bound). RMS windows: 100-300 s;
+    "after 20 s": t >= 20 s."""
+    t = res["time"]
+    d_r, d_v, d_g = distances(res)
+    win = (t >= 100.0) & (t <= 300.0)
+    late = t >= 20.0
+    out = {}
+    for key, d in (("d", d_r), ("dv", d_v), ("dg", d_g)):
+        out[f"{key}_final"] = float(d[-1])
+        out[f"{key}_max"] = float(d.max())
+        out[f"{key}_max_100_300"] = float(d[win].max()) if np.any(win) else float("nan")
+        out[f"{key}_rms_100_300"] = _rms(d[win])
+    out["t_within_1m"] = settling_time(t, d_r, 1.0)
+    out["t_within_2m"] = settling_time(t, d_r, 2.0)
+    for name in ("tau_u", "tau_r"):
+        out[f"{name}_min"], out[f"{name}_max"] = float(res[name].min()), float(res[name].max())
+        lt = res[name][late]
+        out[f"{name}_min_after_20"] = float(lt.min()) if lt.size else float("nan")
+        out[f"{name}_max_after_20"] = float(lt.max()) if lt.size else float("nan")
+    u, v = res["u"][late], res["v"][late]
+    speed = np.hypot(u, v)
+    out["backwards_fraction_after_20"] = float(np.mean(u < 0)) if u.size else float("nan")
+    # cos of the angle between the bow (psi) and the velocity's direction psi + atan2(v, u):
+    # +1 bow first, -1 stern first.
+    out["mean_cos_heading_velocity_after_20"] = (
+        float(np.mean(u[speed > 0] / speed[speed > 0])) if np.any(speed > 0) else float("nan"))
+    return out
+
+
+def write_csv(res, path):
+    """Every signal of a run, one column each, one row per communication point."""
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    names = list(res)
+    np.savetxt(path, np.column_stack([res[n] for n in names]), delimiter=",", header=",".join(names),
+               comments="", fmt="%.10g")
+
+
+def plot(res, outdir, name) -> list[pathlib.Path]:
+    """Five PNGs in `outdir`: <name>_trajectory, _errors, _velocities, _rbf, _controls."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    outdir = pathlib.Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    t = res["time"]
+    d_r, d_v, d_g = distances(res)
+    files = []
+
+    def save(fig, suffix):
+        fig.tight_layout()
+        path = outdir / f"{name}_{suffix}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        files.append(path)
+
+    # x north (up), y east (right), as in the paper's Figure 4.
+    fig, ax = plt.subplots(figsize=(7.5, 6.5))
+    ax.plot(res["y_r"], res["x_r"], "k-", lw=2.2, label="mother submarine")
+    ax.plot(res["y_v"], res["x_v"], "g--", lw=1.4, label="virtual guidance (x_v, y_v)")
+    ax.plot(res["y"], res["x"], "r-", lw=1.0, label="UUV")
+    ax.plot(res["y"][0], res["x"][0], "ro")
+    ax.plot(res["y_r"][0], res["x_r"][0], "ks")
+    ax.set_xlabel("y (m, east)")
+    ax.set_ylabel("x (m, north)")
+    ax.set_title(f"{name}: trajectories in the x-y plane")
+    ax.axis("equal")
+    ax.grid(True)
+    ax.legend(loc="best")
+    save(fig, "trajectory")
+
+    fig, axs = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    axs[0].plot(t, res["x_e"], label="x_e (m)")
+    axs[0].plot(t, res["y_e"], label="y_e (m)")
+    axs[0].plot(t, np.unwrap(res["psi_e"]), label="psi_e (rad, unwrapped; +-pi: stern first)")
+    axs[0].set_title(f"{name}: tracking errors w.r.t. the virtual point, eq. (12)")
+    axs[0].grid(True)
+    axs[0].legend(loc="best")
+    floor = 1e-3  # the guidance starts on the submarine: d_g(0) = 0 would stretch the log axis
+    axs[1].semilogy(t, np.maximum(d_r, floor), "r", label="UUV - submarine")
+    axs[1].semilogy(t, np.maximum(d_v, floor), "b", label="UUV - guidance")
+    axs[1].semilogy(t, np.maximum(d_g, floor), "g--", label="guidance - submarine")
+    axs[1].set_ylabel("distance (m)")
+    axs[1].set_xlabel("t (s)")
+    axs[1].grid(True, which="both")
+    axs[1].legend(loc="best")
+    save(fig, "errors")
+
+    fig, axs = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True)
+    for ax, key, unit in zip(axs, ("u", "v", "r"), ("m/s", "m/s", "rad/s")):
+        ax.plot(t, res[key], label=key)
+        ax.set_ylabel(f"{key} ({unit})")
+        ax.grid(True)
+    axs[0].plot(t, res["u_d"], "--", lw=0.9, label="u_d")
+    axs[0].plot(t, res["U_r"], ":", lw=1.2, label="submarine speed U (diagnostic)")
+    axs[0].legend(loc="best")
+    axs[2].plot(t, res["r_d"], "--", lw=0.9, label="r_d")
+    axs[2].legend(loc="best")
+    axs[0].set_title(f"{name}: surge, sway and yaw velocities")
+    axs[2].set_xlabel("t (s)")
+    save(fig, "velocities")
+
+    fig, axs = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    for ax, i, unit in zip(axs, (1, 2), ("N", "N.m")):
+        ax.plot(t, res[f"f{i}"], "k", lw=1.0, label=f"f{i}, actual (eq. 33)")
+        ax.plot(t, res[f"f_hat_{i}"], "r--", lw=1.0, label=f"f_hat_{i}, RBF estimate")
+        ax.set_ylabel(f"f{i} ({unit})")
+        ax.grid(True)
+        ax.legend(loc="best")
+        _clip_to_late(ax, t, [res[f"f{i}"], res[f"f_hat_{i}"]])
+    axs[0].set_title(f"{name}: uncertainty and its RBF estimate (y range fitted to t >= 5 s)")
+    axs[1].set_xlabel("t (s)")
+    save(fig, "rbf")
+
+    # Left: the whole run; right: after 20 s, when the start transient is over.
+    fig, axs = plt.subplots(2, 2, figsize=(11, 6.5), sharex="col")
+    late = t >= 20.0
+    for row, (key, unit) in enumerate((("tau_u", "N"), ("tau_r", "N.m"))):
+        axs[row, 0].plot(t, res[key], lw=0.9)
+        axs[row, 1].plot(t[late], res[key][late], lw=0.9)
+        axs[row, 0].set_ylabel(f"{key} ({unit})")
+        for ax in axs[row]:
+            ax.grid(True)
+    axs[0, 0].set_title(f"{name}: control actions, 0-{t[-1]:g} s")
+    axs[0, 1].set_title("after 20 s")
+    axs[1, 0].set_xlabel("t (s)")
+    axs[1, 1].set_xlabel("t (s)")
+    save(fig, "controls")
+    return files
+
+
+def _clip_to_late(ax, t, series, after=5.0):
+    """Fit the y axis to t >= after, so that a start transient does not flatten the rest."""
+    late = t >= after
+    if not np.any(late):
+        return
+    lo = min(float(np.min(s[late])) for s in series)
+    hi = max(float(np.max(s[late])) for s in series)
+    pad = 0.08 * (hi - lo) if hi > lo else 1.0
+    ax.set_ylim(lo - pad, hi + pad)
+
+
+def main(argv=None) -> int:
+    import argparse
+    import time
+
+    ap = argparse.ArgumentParser(description="Run one closed-loop scenario through fmpy and print its metrics.")
+    ap.add_argument("scenario", nargs="?", default="smoke")
+    ap.add_argument("--dist", type=pathlib.Path, default=DEFAULT_DIST)
+    ap.add_argument("--scenarios", type=pathlib.Path, default=DEFAULT_SCENARIOS)
+    args = ap.parse_args(argv)
+    sc = load_scenarios(args.scenarios)[args.scenario]
+    t0 = time.perf_counter()
+    res = run(sc, args.dist)
+    print(f"{sc.name}: {sc.stop_time} s in {time.perf_counter() - t0:.1f} s wall time")
+    for key, value in metrics(res).items():
+        print(f"  {key:40s} {value if value is None else f'{value:.4g}'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
