@@ -20,7 +20,8 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import uuv_loop  # noqa: E402
 
 REPO = uuv_loop.REPO
-TABLE = ["paper", "rbf_off", "no_model_error", "no_disturbance", "exact_model_no_disturbance"]
+TABLE = ["paper", "rbf_off", "no_model_error", "no_disturbance", "exact_model_no_disturbance",
+         "paper_held", "paper_1ms", "exact_model_no_disturbance_1ms"]
 BEGIN, END = "<!-- metrics:begin -->", "<!-- metrics:end -->"
 
 

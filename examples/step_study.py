@@ -2,7 +2,8 @@
 
 1. The scenarios `paper` and `exact_model_no_disturbance` of examples/scenarios.json, re-run
    at communication steps of 10, 5, 2 and 1 ms (everything else unchanged).
-2. The controller alone, open loop: the target of eq. (41) through MotherSubmarine, the vehicle
+   `paper_held` is `paper` with the target position held over each step (target_hold = 0).
+2. The controller alone, open loop, with target_hold 0 and 1: the target of eq. (41) through MotherSubmarine, the vehicle
    held still at (30 m, 10 m, 0.3 rad) with nu = 0. The controller's analytic u_d' and r_d' are
    compared with the actual rate of change of its own u_d and r_d along the run (central
    differences of the recorded samples, 20-60 s). With a continuous input the two agree to
@@ -34,7 +35,7 @@ def closed_loop_table(dist):
         "| tau_r after 20 s (N.m) |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for name in ("paper", "exact_model_no_disturbance"):
+    for name in ("paper", "paper_held", "exact_model_no_disturbance"):
         for step in STEPS:
             res = uuv_loop.run(dataclasses.replace(scenarios[name], step=step), dist)
             m = uuv_loop.metrics(res)
@@ -50,13 +51,14 @@ def closed_loop_table(dist):
     return "\n".join(lines)
 
 
-def open_loop(dist, h, stop=60.0, vehicle=(30.0, 10.0, 0.3)):
+def open_loop(dist, h, target_hold, stop=60.0, vehicle=(30.0, 10.0, 0.3)):
     ctrl = uuv_loop._Unit(pathlib.Path(dist) / "UuvController.fmu", "UuvController")
     target = uuv_loop._Unit(pathlib.Path(dist) / "MotherSubmarine.fmu", "MotherSubmarine")
     names = ["u_d", "u_d_dot", "r_d", "r_d_dot"]
     try:
         for unit in (ctrl, target):
             unit.instantiate(0.0)
+        ctrl.set_start_values({"target_hold": target_hold})
         read_target = target.reader(["x", "y", "psi"])
         write = ctrl.writer(uuv_loop.CONTROLLER_INPUTS)
         read = ctrl.reader(names)
@@ -88,13 +90,15 @@ def open_loop(dist, h, stop=60.0, vehicle=(30.0, 10.0, 0.3)):
 
 def open_loop_table(dist):
     lines = [
-        "| step h (s) | u_d' analytic - actual: mean (m/s^2) | RMS | mean / h | r_d' analytic - actual: mean (rad/s^2) | RMS |",
-        "|---|---|---|---|---|---|",
+        "| target_hold | step h (s) | u_d' analytic - actual: mean (m/s^2) | RMS | mean / h "
+        "| r_d' analytic - actual: mean (rad/s^2) | RMS |",
+        "|---|---|---|---|---|---|---|",
     ]
-    for h in STEPS:
-        o = open_loop(dist, h)
-        lines.append(f"| {h:g} | {o['u_d'][0]:+.4f} | {o['u_d'][1]:.4f} | {o['u_d'][0] / h:+.2f} "
-                     f"| {o['r_d'][0]:+.4f} | {o['r_d'][1]:.4f} |")
+    for hold in (0, 1):
+        for h in STEPS:
+            o = open_loop(dist, h, hold)
+            lines.append(f"| {hold} | {h:g} | {o['u_d'][0]:+.4f} | {o['u_d'][1]:.4f} | {o['u_d'][0] / h:+.2f} "
+                         f"| {o['r_d'][0]:+.4f} | {o['r_d'][1]:.4f} |")
     return "\n".join(lines)
 
 

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="UuvController" guid="{d128944b-99e2-9172-45f2-82cfa7ceda8f}" description="The tracking controller of Xu, Wang, Zhang (2015): virtual guidance from the mother submarine's position and heading only, backstepping for the underactuated UUV, RBF compensation of model error and disturbance" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="UuvController" guid="{9a87e18a-37d9-4c9c-6d64-38a210d218ff}" description="The tracking controller of Xu, Wang, Zhang (2015): virtual guidance from the mother submarine's position and heading only, backstepping for the underactuated UUV, RBF compensation of model error and disturbance" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="UuvController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -177,144 +177,147 @@
     <ScalarVariable name="guidance_start" valueReference="39" description="Where the virtual guidance starts (the paper is silent): 0 on the target, eta_v(0) = eta_r(0); 1 on the vehicle, eta_v(0) = eta(0)" causality="parameter" variability="fixed" initial="exact">
       <Integer start="0" min="0" max="1"/>
     </ScalarVariable>
-    <ScalarVariable name="rbf_on" valueReference="40" description="RBF compensation on (the paper); off holds both weight vectors at zero, so f_hat = 0" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="target_hold" valueReference="40" description="How the sampled target position is reconstructed inside a communication step: 0 held (zero-order hold); 1 extrapolated with the guidance's own velocity, eta_r(t) = eta_r(t_k) + eta_v'(t_k) (t - t_k) (no target velocity is used)" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="1" min="0" max="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="rbf_on" valueReference="41" description="RBF compensation on (the paper); off holds both weight vectors at zero, so f_hat = 0" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="h_max" valueReference="41" description="Largest internal RK4 step of the controller's ODE state" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="h_max" valueReference="42" description="Largest internal RK4 step of the controller's ODE state" causality="parameter" variability="fixed" initial="exact">
       <Real start="0.01" unit="s" min="1e-6" max="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="x_r" valueReference="42" description="Mother submarine: position x_r (earth frame)" causality="input" variability="continuous">
+    <ScalarVariable name="x_r" valueReference="43" description="Mother submarine: position x_r (earth frame)" causality="input" variability="continuous">
       <Real start="0.0" unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="y_r" valueReference="43" description="Mother submarine: position y_r (earth frame)" causality="input" variability="continuous">
+    <ScalarVariable name="y_r" valueReference="44" description="Mother submarine: position y_r (earth frame)" causality="input" variability="continuous">
       <Real start="0.0" unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="psi_r" valueReference="44" description="Mother submarine: heading psi_r" causality="input" variability="continuous">
+    <ScalarVariable name="psi_r" valueReference="45" description="Mother submarine: heading psi_r" causality="input" variability="continuous">
       <Real start="0.0" unit="rad"/>
     </ScalarVariable>
-    <ScalarVariable name="x" valueReference="45" description="Vehicle: position x (earth frame)" causality="input" variability="continuous">
+    <ScalarVariable name="x" valueReference="46" description="Vehicle: position x (earth frame)" causality="input" variability="continuous">
       <Real start="0.0" unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="y" valueReference="46" description="Vehicle: position y (earth frame)" causality="input" variability="continuous">
+    <ScalarVariable name="y" valueReference="47" description="Vehicle: position y (earth frame)" causality="input" variability="continuous">
       <Real start="0.0" unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="psi" valueReference="47" description="Vehicle: heading psi" causality="input" variability="continuous">
+    <ScalarVariable name="psi" valueReference="48" description="Vehicle: heading psi" causality="input" variability="continuous">
       <Real start="0.0" unit="rad"/>
     </ScalarVariable>
-    <ScalarVariable name="u" valueReference="48" description="Vehicle: surge speed u (body frame)" causality="input" variability="continuous">
+    <ScalarVariable name="u" valueReference="49" description="Vehicle: surge speed u (body frame)" causality="input" variability="continuous">
       <Real start="0.0" unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="v" valueReference="49" description="Vehicle: sway speed v (body frame)" causality="input" variability="continuous">
+    <ScalarVariable name="v" valueReference="50" description="Vehicle: sway speed v (body frame)" causality="input" variability="continuous">
       <Real start="0.0" unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="r" valueReference="50" description="Vehicle: yaw rate r" causality="input" variability="continuous">
+    <ScalarVariable name="r" valueReference="51" description="Vehicle: yaw rate r" causality="input" variability="continuous">
       <Real start="0.0" unit="rad/s"/>
     </ScalarVariable>
-    <ScalarVariable name="tau_u" valueReference="51" description="Surge force tau_u, eq. (34)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tau_u" valueReference="52" description="Surge force tau_u, eq. (34)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <ScalarVariable name="tau_r" valueReference="52" description="Yaw moment tau_r, eq. (34)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tau_r" valueReference="53" description="Yaw moment tau_r, eq. (34)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="x_v" valueReference="53" description="Diagnostic: virtual guidance position x_v, eq. (6)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="x_v" valueReference="54" description="Diagnostic: virtual guidance position x_v, eq. (6)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="y_v" valueReference="54" description="Diagnostic: virtual guidance position y_v, eq. (6)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="y_v" valueReference="55" description="Diagnostic: virtual guidance position y_v, eq. (6)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="psi_v" valueReference="55" description="Diagnostic: course of the virtual point psi_v = atan2(y_v', x_v'), eq. (13)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="psi_v" valueReference="56" description="Diagnostic: course of the virtual point psi_v = atan2(y_v', x_v'), eq. (13)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
-    <ScalarVariable name="v_p" valueReference="56" description="Diagnostic: speed of the virtual point v_p, eq. (14)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="v_p" valueReference="57" description="Diagnostic: speed of the virtual point v_p, eq. (14)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="x_e" valueReference="57" description="Diagnostic: body-frame error x_e, eq. (12)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="x_e" valueReference="58" description="Diagnostic: body-frame error x_e, eq. (12)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="y_e" valueReference="58" description="Diagnostic: body-frame error y_e, eq. (12)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="y_e" valueReference="59" description="Diagnostic: body-frame error y_e, eq. (12)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="psi_e" valueReference="59" description="Diagnostic: heading error psi_e = psi - psi_v, eq. (12)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="psi_e" valueReference="60" description="Diagnostic: heading error psi_e = psi - psi_v, eq. (12)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
-    <ScalarVariable name="u_e" valueReference="60" description="Diagnostic: surge speed error u_e = u - u_d, eq. (19)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="u_e" valueReference="61" description="Diagnostic: surge speed error u_e = u - u_d, eq. (19)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="alpha_ve" valueReference="61" description="Diagnostic: alpha_ve = alpha_v - alpha_vd, eq. (19)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="alpha_ve" valueReference="62" description="Diagnostic: alpha_ve = alpha_v - alpha_vd, eq. (19)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="r_e" valueReference="62" description="Diagnostic: yaw rate error r_e = r - r_d, eq. (27)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_e" valueReference="63" description="Diagnostic: yaw rate error r_e = r - r_d, eq. (27)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <ScalarVariable name="u_d" valueReference="63" description="Diagnostic: desired surge speed u_d, eq. (18)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="u_d" valueReference="64" description="Diagnostic: desired surge speed u_d, eq. (18)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="r_d" valueReference="64" description="Diagnostic: desired yaw rate r_d, eq. (26)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_d" valueReference="65" description="Diagnostic: desired yaw rate r_d, eq. (26)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <ScalarVariable name="u_d_dot" valueReference="65" description="Diagnostic: u_d' as used in tau_u" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="u_d_dot" valueReference="66" description="Diagnostic: u_d' as used in tau_u" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="r_d_dot" valueReference="66" description="Diagnostic: r_d' as used in tau_r (filtered)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_d_dot" valueReference="67" description="Diagnostic: r_d' as used in tau_r (filtered)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="f_hat_1" valueReference="67" description="Diagnostic: RBF estimate f1^ = theta_1^T phi(xi) of the surge uncertainty, eq. (34)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="f_hat_1" valueReference="68" description="Diagnostic: RBF estimate f1^ = theta_1^T phi(xi) of the surge uncertainty, eq. (34)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <ScalarVariable name="f_hat_2" valueReference="68" description="Diagnostic: RBF estimate f2^ = theta_2^T phi(xi) of the yaw uncertainty, eq. (34)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="f_hat_2" valueReference="69" description="Diagnostic: RBF estimate f2^ = theta_2^T phi(xi) of the yaw uncertainty, eq. (34)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="theta_1_norm" valueReference="69" description="Diagnostic: |theta_1^|, the surge weights' norm" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="theta_1_norm" valueReference="70" description="Diagnostic: |theta_1^|, the surge weights' norm" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <ScalarVariable name="theta_2_norm" valueReference="70" description="Diagnostic: |theta_2^|, the yaw weights' norm" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="theta_2_norm" valueReference="71" description="Diagnostic: |theta_2^|, the yaw weights' norm" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="52" dependencies="43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="53" dependencies="43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="54" dependencies=""/>
+      <Unknown index="53" dependencies="44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="54" dependencies="44 45 46 47 48 49 50 51 52"/>
       <Unknown index="55" dependencies=""/>
-      <Unknown index="56" dependencies="43 44 45"/>
-      <Unknown index="57" dependencies="43 44 45"/>
-      <Unknown index="58" dependencies="43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="59" dependencies="43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="60" dependencies="43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="61" dependencies="43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="62" dependencies="43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="63" dependencies="43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="64" dependencies="43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="65" dependencies="43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="66" dependencies="43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="67" dependencies="43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="68" dependencies="43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="69" dependencies="43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="70" dependencies=""/>
+      <Unknown index="56" dependencies=""/>
+      <Unknown index="57" dependencies="44 45 46"/>
+      <Unknown index="58" dependencies="44 45 46"/>
+      <Unknown index="59" dependencies="44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="60" dependencies="44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="61" dependencies="44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="62" dependencies="44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="63" dependencies="44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="64" dependencies="44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="65" dependencies="44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="66" dependencies="44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="67" dependencies="44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="68" dependencies="44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="69" dependencies="44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="70" dependencies="44 45 46 47 48 49 50 51 52"/>
       <Unknown index="71" dependencies=""/>
+      <Unknown index="72" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="52" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="53" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="54" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="55" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="56" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="57" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="58" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="59" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="60" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="61" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="62" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="63" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="64" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="65" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="66" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="67" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="68" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="69" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="70" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-      <Unknown index="71" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
+      <Unknown index="53" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="54" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="55" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="56" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="57" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="58" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="59" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="60" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="61" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="62" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="63" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="64" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="65" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="66" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="67" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="68" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="69" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="70" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="71" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="72" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -45,7 +45,7 @@ NEURONS = 5
 CONTROLLER_DEFAULTS = dict(
     alpha=0.01, l1=3.0, l2=3.0, l3=0.5, k1=5.0, k2=10.0, k3=0.5,
     k4=0.1, k5=0.1, k6=300.0, k7=4.0, k8=200.0, k9=0.02, k10=0.1, gamma=50.0,
-    t_f=0.05, v_min=0.1, r_max=0.5, h_max=0.01, rbf_on=True, guidance_start=0,
+    t_f=0.05, v_min=0.1, r_max=0.5, h_max=0.01, rbf_on=True, guidance_start=0, target_hold=1,
     **{f"c_{i}": 1.0 for i in range(1, NEURONS + 1)},
     **{f"b_{i}": 10.0 for i in range(1, NEURONS + 1)},
     **TABLE_1,
@@ -322,17 +322,27 @@ class Controller:
             theta_1_norm=math.sqrt(sum(w * w for w in th_1)),
             theta_2_norm=math.sqrt(sum(w * w for w in th_2)))
 
-    def step(self, x, h, eta_r, eta, nu, k1=None):
-        """RK4 over h on equal internal steps of at most h_max, inputs held; `k1` may be the
-        derivative at x already computed for the outputs."""
+    def step(self, x, t, h, eta_r, eta, nu, k1=None):
+        """RK4 over [t, t + h] on equal internal steps of at most h_max, the vehicle's inputs
+        held; the target's position held (target_hold = 0) or moved on with the guidance's own
+        velocity at t (target_hold = 1, the FMU's default). `k1` may be the derivative at x
+        already computed for the outputs."""
         n, dt = substeps(h, self.p["h_max"])
         half = 0.5 * dt
+        if k1 is None:
+            k1 = self.law(eta_r, eta, nu, x)[0]
+        rate = k1[0:3] if int(self.p["target_hold"]) == 1 else [0.0, 0.0, 0.0]
+
+        def target(tau):
+            return [e + w * (tau - t) for e, w in zip(eta_r, rate)]
+
         for i in range(n):
-            if k1 is None or i > 0:
-                k1 = self.law(eta_r, eta, nu, x)[0]
-            k2 = self.law(eta_r, eta, nu, [a + half * b for a, b in zip(x, k1)])[0]
-            k3 = self.law(eta_r, eta, nu, [a + half * b for a, b in zip(x, k2)])[0]
-            k4 = self.law(eta_r, eta, nu, [a + dt * b for a, b in zip(x, k3)])[0]
+            ti = t + i * dt
+            if i > 0:
+                k1 = self.law(target(ti), eta, nu, x)[0]
+            k2 = self.law(target(ti + half), eta, nu, [a + half * b for a, b in zip(x, k1)])[0]
+            k3 = self.law(target(ti + half), eta, nu, [a + half * b for a, b in zip(x, k2)])[0]
+            k4 = self.law(target(ti + dt), eta, nu, [a + dt * b for a, b in zip(x, k3)])[0]
             x = [a + dt / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
                  for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
         return x
@@ -368,7 +378,7 @@ def simulate(scenario, stop_time=None):
         rows[k, 15:] = [sig[name] for name in CONTROLLER_KEYS]
         if k == steps:
             break
-        state = ctrl.step(state, h, eta_r, eta, nu, k1=dot)
+        state = ctrl.step(state, t, h, eta_r, eta, nu, k1=dot)
         plant.step(t, h, sig["tau_u"], sig["tau_r"])
         sub.step(t, h)
     return {name: rows[:, i].copy() for i, name in enumerate(KEYS)}

@@ -213,7 +213,7 @@ def loop(dist_dir):
     return uuv_loop
 
 
-@pytest.mark.parametrize("name", ["paper", "rbf_off", "no_model_error", "no_disturbance",
+@pytest.mark.parametrize("name", ["paper", "rbf_off", "no_model_error", "no_disturbance", "paper_held",
                                   "exact_model_no_disturbance"])
 def test_fmus_agree_with_the_reference(loop, dist_dir, name):
     sc = loop.load_scenarios()[name]

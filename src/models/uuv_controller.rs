@@ -68,6 +68,8 @@ variables! {
         b_5 = Variable::real("RBF neuron 5: width b_5 (paper: 10)").parameter(10.0).min(0.0),
         guidance_start = Variable::integer("Where the virtual guidance starts (the paper is silent): 0 on the target, eta_v(0) = eta_r(0); 1 on the vehicle, eta_v(0) = eta(0)")
             .parameter(0.0).min(0.0).max(1.0),
+        target_hold = Variable::integer("How the sampled target position is reconstructed inside a communication step: 0 held (zero-order hold); 1 extrapolated with the guidance's own velocity, eta_r(t) = eta_r(t_k) + eta_v'(t_k) (t - t_k) (no target velocity is used)")
+            .parameter(1.0).min(0.0).max(1.0),
         rbf_on = Variable::boolean("RBF compensation on (the paper); off holds both weight vectors at zero, so f_hat = 0").parameter(1.0),
         h_max = Variable::real("Largest internal RK4 step of the controller's ODE state").parameter(0.01).unit("s").min(1e-6).max(1.0),
         x_r = Variable::real("Mother submarine: position x_r (earth frame)").input(0.0).unit("m"),
@@ -239,15 +241,25 @@ submarine's position and heading only, backstepping for the underactuated UUV, R
     }
 
     fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
-        let inp = inputs(values);
+        let held = inputs(values);
+        // The paper's guidance is driven by the continuous eta_r(t). Holding the sample over
+        // the step delays it by h/2 on average and biases eta_v'' (so v_p', psi_v', u_d', r_d)
+        // by about alpha U h; extrapolating with the guidance's own velocity removes that bias
+        // without using the target's velocity (docs/uuv-controller.md).
+        let eta_r_rate = if values.get_int(V::target_hold.idx()) == 1 {
+            self.evaluate(&held, &self.x, t)?.signals.guidance.eta_v_dot
+        } else {
+            Vector3::zeros()
+        };
+        let at = |tau: f64| Inputs { eta_r: held.eta_r + eta_r_rate * (tau - t), ..held };
         let (n, dt) = substeps(h, values.get(V::h_max.idx()));
         let mut x = self.x.clone();
         for i in 0..n {
             let ti = t + i as f64 * dt;
-            let k1 = self.rate(&inp, &x, ti)?;
-            let k2 = self.rate(&inp, &(&x + &k1 * (0.5 * dt)), ti + 0.5 * dt)?;
-            let k3 = self.rate(&inp, &(&x + &k2 * (0.5 * dt)), ti + 0.5 * dt)?;
-            let k4 = self.rate(&inp, &(&x + &k3 * dt), ti + dt)?;
+            let k1 = self.rate(&at(ti), &x, ti)?;
+            let k2 = self.rate(&at(ti + 0.5 * dt), &(&x + &k1 * (0.5 * dt)), ti + 0.5 * dt)?;
+            let k3 = self.rate(&at(ti + 0.5 * dt), &(&x + &k2 * (0.5 * dt)), ti + 0.5 * dt)?;
+            let k4 = self.rate(&at(ti + dt), &(&x + &k3 * dt), ti + dt)?;
             x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
         }
         if let Some(bad) = x.iter().position(|v| !v.is_finite()) {
