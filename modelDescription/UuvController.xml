@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="UuvController" guid="{9a87e18a-37d9-4c9c-6d64-38a210d218ff}" description="The tracking controller of Xu, Wang, Zhang (2015): virtual guidance from the mother submarine's position and heading only, backstepping for the underactuated UUV, RBF compensation of model error and disturbance" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="UuvController" guid="{298a5f88-68c3-84b2-9c24-a79699ad43b4}" description="The tracking controller of Xu, Wang, Zhang (2015): virtual guidance from the mother submarine's position and heading only, backstepping for the underactuated UUV, RBF compensation of model error and disturbance" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="UuvController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -183,8 +183,8 @@
     <ScalarVariable name="rbf_on" valueReference="41" description="RBF compensation on (the paper); off holds both weight vectors at zero, so f_hat = 0" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="h_max" valueReference="42" description="Largest internal RK4 step of the controller's ODE state" causality="parameter" variability="fixed" initial="exact">
-      <Real start="0.01" unit="s" min="1e-6" max="1.0"/>
+    <ScalarVariable name="h_max" valueReference="42" description="Largest internal RK4 step of the controller's ODE state (0.0025 s: within 2e-5 m and 3 N.m of a converged run of the paper scenario)" causality="parameter" variability="fixed" initial="exact">
+      <Real start="0.0025" unit="s" min="1e-6" max="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="x_r" valueReference="43" description="Mother submarine: position x_r (earth frame)" causality="input" variability="continuous">
       <Real start="0.0" unit="m"/>

@@ -45,7 +45,7 @@ NEURONS = 5
 CONTROLLER_DEFAULTS = dict(
     alpha=0.01, l1=3.0, l2=3.0, l3=0.5, k1=5.0, k2=10.0, k3=0.5,
     k4=0.1, k5=0.1, k6=300.0, k7=4.0, k8=200.0, k9=0.02, k10=0.1, gamma=50.0,
-    t_f=0.05, v_min=0.1, r_max=0.5, h_max=0.01, rbf_on=True, guidance_start=0, target_hold=1,
+    t_f=0.05, v_min=0.1, r_max=0.5, h_max=0.0025, rbf_on=True, guidance_start=0, target_hold=1,
     **{f"c_{i}": 1.0 for i in range(1, NEURONS + 1)},
     **{f"b_{i}": 10.0 for i in range(1, NEURONS + 1)},
     **TABLE_1,

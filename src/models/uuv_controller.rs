@@ -71,7 +71,7 @@ variables! {
         target_hold = Variable::integer("How the sampled target position is reconstructed inside a communication step: 0 held (zero-order hold); 1 extrapolated with the guidance's own velocity, eta_r(t) = eta_r(t_k) + eta_v'(t_k) (t - t_k) (no target velocity is used)")
             .parameter(1.0).min(0.0).max(1.0),
         rbf_on = Variable::boolean("RBF compensation on (the paper); off holds both weight vectors at zero, so f_hat = 0").parameter(1.0),
-        h_max = Variable::real("Largest internal RK4 step of the controller's ODE state").parameter(0.01).unit("s").min(1e-6).max(1.0),
+        h_max = Variable::real("Largest internal RK4 step of the controller's ODE state (0.0025 s: within 2e-5 m and 3 N.m of a converged run of the paper scenario)").parameter(0.0025).unit("s").min(1e-6).max(1.0),
         x_r = Variable::real("Mother submarine: position x_r (earth frame)").input(0.0).unit("m"),
         y_r = Variable::real("Mother submarine: position y_r (earth frame)").input(0.0).unit("m"),
         psi_r = Variable::real("Mother submarine: heading psi_r").input(0.0).unit("rad"),
