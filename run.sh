@@ -56,8 +56,10 @@ for line in sys.stdin:
 cmd_main() {
     ensure_venv
     build
-    say "MotherSubmarine through fmpy"
+    say "MotherSubmarine alone through fmpy"
     .venv/bin/python examples/mother_submarine.py
+    say "the paper's closed loop through fmpy (examples/paper.py)"
+    .venv/bin/python examples/paper.py
 }
 
 cmd_test() {
