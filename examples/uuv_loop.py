@@ -29,7 +29,9 @@ At each communication point t_k, k = 0..N
 
 What is held: over [t_k, t_{k+1}) the plant integrates with tau_u, tau_r held at their t_k
 values (zero-order hold; F_x, F_y, M_z stay 0) and the controller integrates its guidance,
-RBF and filter states with its nine inputs held at their t_k values. Nothing lags a step: row
+RBF and filter states with its nine inputs held at their t_k values (inside the controller, by
+default, the target position is moved on with the guidance's own velocity: target_hold = 1,
+docs/uuv-controller.md). Nothing lags a step: row
 k's tau is computed from row k's measurements and is the force applied over [t_k, t_{k+1}).
 
 Every FMI call is status-checked (fmpy raises on fmi2Discard, fmi2Error, fmi2Fatal) and every
