@@ -4,6 +4,7 @@
 
 pub mod abi;
 pub mod description;
+pub mod import;
 pub mod instance;
 pub mod model;
 pub mod state;
