@@ -11,7 +11,7 @@ mod common;
 use std::path::PathBuf;
 use std::process::Command;
 
-use common::{Api, Subject};
+use common::Subject;
 use uuv_fmi::models::{FmuInfo, FMUS};
 
 fn lib_path(fmu: &FmuInfo) -> PathBuf {
@@ -27,7 +27,7 @@ fn lib_path(fmu: &FmuInfo) -> PathBuf {
 fn subjects() -> Vec<Subject> {
     FMUS.iter()
         .map(|fmu| Subject {
-            api: Api::load(&lib_path(fmu)),
+            api: common::load(&lib_path(fmu)),
             name: fmu.name,
             guid: fmu.guid,
             variables: fmu.variables,
@@ -134,7 +134,7 @@ fn binaries_export_only_the_fmi_functions() {
             .filter_map(|l| l.split_whitespace().last().map(str::to_string))
             .collect();
         exported.sort();
-        let mut expected: Vec<String> = common::FUNCTION_NAMES.iter().map(|s| s.to_string()).collect();
+        let mut expected: Vec<String> = uuv_fmi::fmi2::import::FUNCTION_NAMES.iter().map(|s| s.to_string()).collect();
         expected.sort();
         assert_eq!(exported, expected, "{}", path.display());
     }

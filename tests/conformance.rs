@@ -152,7 +152,7 @@ fn a_panic_becomes_fatal_with_a_message() {
     assert_eq!(f.step(0.0, 0.1), FMI2_FATAL);
     let log = f.log.take();
     assert!(
-        log.iter().any(|(st, c, m)| *st == FMI2_FATAL && c == "logStatusFatal" && m.contains("probe told to panic at t = 0")),
+        log.iter().any(|m| m.status == FMI2_FATAL && m.category == "logStatusFatal" && m.message.contains("probe told to panic at t = 0")),
         "{log:?}"
     );
     // Only fmi2FreeInstance is of any use now; everything else is refused, nothing crashes.

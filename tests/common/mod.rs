@@ -3,76 +3,18 @@
 //! It calls every function through C function pointers, in every state it can reach.
 #![allow(dead_code)]
 
-use std::ffi::{c_void, CStr, CString};
+use std::ffi::{CStr, CString};
 use std::os::raw::c_char;
 use std::ptr::{null, null_mut};
-use std::sync::Mutex;
 
 use uuv_fmi::fmi2::types::*;
 use uuv_fmi::fmi2::{Causality, State, VarType, Variability, Variable, CALLS};
 
 pub type Vr = Fmi2ValueReference;
 
-/// The 34 functions of the FMI 2.0 co-simulation API, as C function pointers.
-#[derive(Clone, Copy)]
-pub struct Api {
-    pub get_types_platform: unsafe extern "C" fn() -> *const c_char,
-    pub get_version: unsafe extern "C" fn() -> *const c_char,
-    pub set_debug_logging: unsafe extern "C" fn(Fmi2Component, Fmi2Boolean, usize, *const Fmi2String) -> Fmi2Status,
-    pub instantiate: unsafe extern "C" fn(
-        Fmi2String,
-        Fmi2Type,
-        Fmi2String,
-        Fmi2String,
-        *const Fmi2CallbackFunctions,
-        Fmi2Boolean,
-        Fmi2Boolean,
-    ) -> Fmi2Component,
-    pub free_instance: unsafe extern "C" fn(Fmi2Component),
-    pub setup_experiment: unsafe extern "C" fn(Fmi2Component, Fmi2Boolean, f64, f64, Fmi2Boolean, f64) -> Fmi2Status,
-    pub enter_initialization_mode: unsafe extern "C" fn(Fmi2Component) -> Fmi2Status,
-    pub exit_initialization_mode: unsafe extern "C" fn(Fmi2Component) -> Fmi2Status,
-    pub terminate: unsafe extern "C" fn(Fmi2Component) -> Fmi2Status,
-    pub reset: unsafe extern "C" fn(Fmi2Component) -> Fmi2Status,
-    pub get_real: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *mut f64) -> Fmi2Status,
-    pub get_integer: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *mut Fmi2Integer) -> Fmi2Status,
-    pub get_boolean: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *mut Fmi2Boolean) -> Fmi2Status,
-    pub get_string: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *mut Fmi2String) -> Fmi2Status,
-    pub set_real: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *const f64) -> Fmi2Status,
-    pub set_integer: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *const Fmi2Integer) -> Fmi2Status,
-    pub set_boolean: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *const Fmi2Boolean) -> Fmi2Status,
-    pub set_string: unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *const Fmi2String) -> Fmi2Status,
-    pub get_fmu_state: unsafe extern "C" fn(Fmi2Component, *mut Fmi2FmuState) -> Fmi2Status,
-    pub set_fmu_state: unsafe extern "C" fn(Fmi2Component, Fmi2FmuState) -> Fmi2Status,
-    pub free_fmu_state: unsafe extern "C" fn(Fmi2Component, *mut Fmi2FmuState) -> Fmi2Status,
-    pub serialized_fmu_state_size: unsafe extern "C" fn(Fmi2Component, Fmi2FmuState, *mut usize) -> Fmi2Status,
-    pub serialize_fmu_state: unsafe extern "C" fn(Fmi2Component, Fmi2FmuState, *mut Fmi2Byte, usize) -> Fmi2Status,
-    pub deserialize_fmu_state: unsafe extern "C" fn(Fmi2Component, *const Fmi2Byte, usize, *mut Fmi2FmuState) -> Fmi2Status,
-    pub get_directional_derivative:
-        unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *const Vr, usize, *const f64, *mut f64) -> Fmi2Status,
-    pub set_real_input_derivatives:
-        unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *const Fmi2Integer, *const f64) -> Fmi2Status,
-    pub get_real_output_derivatives:
-        unsafe extern "C" fn(Fmi2Component, *const Vr, usize, *const Fmi2Integer, *mut f64) -> Fmi2Status,
-    pub do_step: unsafe extern "C" fn(Fmi2Component, f64, f64, Fmi2Boolean) -> Fmi2Status,
-    pub cancel_step: unsafe extern "C" fn(Fmi2Component) -> Fmi2Status,
-    pub get_status: unsafe extern "C" fn(Fmi2Component, Fmi2StatusKind, *mut Fmi2Status) -> Fmi2Status,
-    pub get_real_status: unsafe extern "C" fn(Fmi2Component, Fmi2StatusKind, *mut f64) -> Fmi2Status,
-    pub get_integer_status: unsafe extern "C" fn(Fmi2Component, Fmi2StatusKind, *mut Fmi2Integer) -> Fmi2Status,
-    pub get_boolean_status: unsafe extern "C" fn(Fmi2Component, Fmi2StatusKind, *mut Fmi2Boolean) -> Fmi2Status,
-    pub get_string_status: unsafe extern "C" fn(Fmi2Component, Fmi2StatusKind, *mut Fmi2String) -> Fmi2Status,
-}
-
-/// The names of all 34 functions, in the order of [`Api`].
-pub const FUNCTION_NAMES: [&str; 34] = [
-    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance",
-    "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset",
-    "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal", "fmi2SetInteger",
-    "fmi2SetBoolean", "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate", "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus",
-    "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus",
-];
+/// The function table and the logger are the importer's (src/fmi2/import.rs), so the suite
+/// calls the binaries through the same table as the Rust master.
+pub use uuv_fmi::fmi2::import::{callbacks, Functions as Api, Log, LogMessage};
 
 /// Fills an [`Api`] from the `#[no_mangle]` functions that `export_fmi2!` put in this crate.
 #[macro_export]
@@ -96,61 +38,12 @@ macro_rules! api_from_exports {
     };
 }
 
-impl Api {
-    /// Loads a binary with dlopen and resolves every function; panics naming a missing one.
-    pub fn load(path: &std::path::Path) -> Api {
-        let cpath = CString::new(path.to_str().unwrap()).unwrap();
-        let lib = unsafe { libc::dlopen(cpath.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
-        assert!(!lib.is_null(), "dlopen {} failed: {:?}", path.display(), unsafe { CStr::from_ptr(libc::dlerror()) });
-        let mut ptrs = [null_mut::<c_void>(); 34];
-        for (p, name) in ptrs.iter_mut().zip(FUNCTION_NAMES) {
-            let cname = CString::new(name).unwrap();
-            *p = unsafe { libc::dlsym(lib, cname.as_ptr()) };
-            assert!(!p.is_null(), "{} does not export {name}", path.display());
-        }
-        // SAFETY: the 34 symbols, in the order of the struct's fields, all non-null; each one's
-        // signature is checked against the official headers by tests/signatures.rs.
-        unsafe { std::mem::transmute::<[*mut c_void; 34], Api>(ptrs) }
-    }
-}
-
-/// Messages received by the logger callback.
-#[derive(Default)]
-pub struct Log(pub Mutex<Vec<(Fmi2Status, String, String)>>);
-
-impl Log {
-    pub fn take(&self) -> Vec<(Fmi2Status, String, String)> {
-        std::mem::take(&mut *self.0.lock().unwrap())
-    }
-    pub fn text(&self) -> String {
-        self.take().iter().map(|(s, c, m)| format!("[{s} {c}] {m}\n")).collect()
-    }
-}
-
-/// Not variadic: stable Rust cannot define a variadic function. Our FMUs pass no variadic
-/// arguments, and on x86-64 a variadic call to a non-variadic callee with only fixed arguments
-/// is well defined at the machine level.
-unsafe extern "C" fn record(env: *mut c_void, _name: Fmi2String, status: Fmi2Status, category: Fmi2String, message: Fmi2String) {
-    let log = &*(env as *const Log);
-    let cat = CStr::from_ptr(category).to_string_lossy().into_owned();
-    let msg = CStr::from_ptr(message).to_string_lossy().into_owned();
-    log.0.lock().unwrap().push((status, cat, msg));
-}
-
-pub fn callbacks(log: &Log) -> Fmi2CallbackFunctions {
-    Fmi2CallbackFunctions {
-        // SAFETY: see `record`.
-        logger: Some(unsafe {
-            std::mem::transmute::<
-                unsafe extern "C" fn(*mut c_void, Fmi2String, Fmi2Status, Fmi2String, Fmi2String),
-                unsafe extern "C" fn(*mut c_void, Fmi2String, Fmi2Status, Fmi2String, Fmi2String, ...),
-            >(record)
-        }),
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: log as *const Log as *mut c_void,
-    }
+/// Loads a binary with the importer's dlopen and resolves every function; panics naming a
+/// missing one. The library stays loaded for the rest of the process (tests copy the table
+/// into every `Subject`).
+pub fn load(path: &std::path::Path) -> Api {
+    let lib = uuv_fmi::fmi2::import::Library::open(path).unwrap_or_else(|e| panic!("{e}"));
+    *Box::leak(Box::new(lib)).functions()
 }
 
 /// What the suite needs to know of the model under test.
@@ -181,7 +74,7 @@ impl Fmu {
         Self::try_new(s, CoSim::Yes, &(s.guid)(), false).expect("fmi2Instantiate returned null")
     }
 
-    pub fn try_new(s: &Subject, cosim: CoSim, guid: &str, logging_on: bool) -> Result<Fmu, Vec<(Fmi2Status, String, String)>> {
+    pub fn try_new(s: &Subject, cosim: CoSim, guid: &str, logging_on: bool) -> Result<Fmu, Vec<LogMessage>> {
         let log = Box::<Log>::default();
         let cb = Box::new(callbacks(&log));
         let name = CString::new("instance-under-test").unwrap();
@@ -255,7 +148,7 @@ impl Fmu {
     }
     /// Errors logged so far (and clears the log).
     pub fn errors(&self) -> Vec<String> {
-        self.log.take().into_iter().filter(|(s, _, _)| *s >= FMI2_DISCARD).map(|(_, _, m)| m).collect()
+        self.log.take().into_iter().filter(|m| m.status >= FMI2_DISCARD).map(|m| m.message).collect()
     }
 }
 
@@ -446,9 +339,9 @@ pub fn check_state_table(s: &Subject) {
 pub fn check_instantiate_refusals(s: &Subject) {
     let guid = (s.guid)();
     let bad = Fmu::try_new(s, CoSim::Yes, "{00000000-0000-0000-0000-000000000000}", false).err().expect("a wrong GUID must give null");
-    assert!(bad.iter().any(|(st, _, m)| *st == FMI2_ERROR && m.contains("fmuGUID")), "{bad:?}");
+    assert!(bad.iter().any(|m| m.status == FMI2_ERROR && m.message.contains("fmuGUID")), "{bad:?}");
     let me = Fmu::try_new(s, CoSim::ModelExchange, &guid, false).err().expect("Model Exchange must give null");
-    assert!(me.iter().any(|(st, _, m)| *st == FMI2_ERROR && m.contains("Co-Simulation")), "{me:?}");
+    assert!(me.iter().any(|m| m.status == FMI2_ERROR && m.message.contains("Co-Simulation")), "{me:?}");
     unsafe {
         let log = Log::default();
         let cb = callbacks(&log);
@@ -586,9 +479,9 @@ pub fn check_logging(s: &Subject) {
         assert_eq!(f.step(7.0, 0.1), FMI2_ERROR);
         let msgs = f.log.take();
         assert_eq!(msgs.len(), 1);
-        assert_eq!(msgs[0].0, FMI2_ERROR);
-        assert_eq!(msgs[0].1, "logStatusError");
-        assert!(msgs[0].2.starts_with("fmi2DoStep: "));
+        assert_eq!(msgs[0].status, FMI2_ERROR);
+        assert_eq!(msgs[0].category, "logStatusError");
+        assert!(msgs[0].message.starts_with("fmi2DoStep: "));
         // Switch the error category off: the status stays, the message goes.
         let c = cat("logStatusError");
         assert_eq!((f.api.set_debug_logging)(f.c, FMI2_FALSE, 1, [c.as_ptr()].as_ptr()), FMI2_OK);
@@ -599,7 +492,7 @@ pub fn check_logging(s: &Subject) {
         assert_eq!((f.api.set_debug_logging)(f.c, FMI2_TRUE, 1, [c.as_ptr()].as_ptr()), FMI2_OK);
         assert_eq!(f.step(0.1, 0.1), FMI2_OK);
         let msgs = f.log.take();
-        assert!(msgs.iter().any(|(st, c, m)| *st == FMI2_OK && c == "logCalls" && m.contains("fmi2DoStep")), "{msgs:?}");
+        assert!(msgs.iter().any(|m| m.status == FMI2_OK && m.category == "logCalls" && m.message.contains("fmi2DoStep")), "{msgs:?}");
         // All off.
         assert_eq!((f.api.set_debug_logging)(f.c, FMI2_FALSE, 0, null()), FMI2_OK);
         f.log.take(); // the call itself was still logged, under logCalls
@@ -610,7 +503,7 @@ pub fn check_logging(s: &Subject) {
         let c = cat("logAll");
         assert_eq!((f.api.set_debug_logging)(f.c, FMI2_TRUE, 1, [c.as_ptr()].as_ptr()), FMI2_OK);
         assert_eq!(f.step(9.0, 0.1), FMI2_ERROR);
-        assert!(f.log.take().iter().any(|(st, _, _)| *st == FMI2_ERROR));
+        assert!(f.log.take().iter().any(|m| m.status == FMI2_ERROR));
     }
 }
 
