@@ -1,0 +1,401 @@
+//! The paper's closed loop, MotherSubmarine -> UuvController -> UuvPlant, with a Rust master:
+//! the second importer of the FMUs, beside fmpy (examples/uuv_loop.py). It loads the packaged
+//! FMUs with `uuv_fmi::fmi2::import` and runs exactly uuv_loop's master algorithm
+//! (docs/closed-loop.md): the same calls in the same order, the same start-value handling, the
+//! grid t_k = start + k h. So both masters give the same numbers, to the bit.
+//!
+//! ```text
+//! cargo run --release --example cosim -- [--preset paper] [--set UNIT.NAME=VALUE]... [--stop 300]
+//!     [--step 0.01] [--dist DIR] [--csv PATH] [--quiet] [--profile]
+//! ```
+//!
+//! UNIT is `target` (MotherSubmarine), `plant` (UuvPlant) or `controller` (UuvController); the
+//! value's type is the variable's declared one (Real, Integer, Boolean `true`/`false`). `--preset
+//! paper` is the `paper` scenario of examples/scenarios.json, spelled out (there is no JSON
+//! reader here): plant scale 1.1, fc_on true, x0 20, y0 0, psi0 0, u0 v0 r0 0.1; controller
+//! rbf_on true. Every other scenario is the preset plus `--set`s (rbf_off: `--set
+//! controller.rbf_on=false`). A `--set` of a name the preset sets replaces its value in place,
+//! as a Python dict update would.
+//!
+//! At the end: one line with the wall time of the loop alone (k = 0..N, without loading and
+//! initialisation), steps per second, the real-time factor, the final UUV-submarine distance
+//! and its RMS over 100-300 s. `--profile` adds the time spent in each FMU's fmi2DoStep.
+//! Errors: a message naming the FMU, the call and the time, exit code 1.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use uuv_fmi::fmi2::import::{Fmu, ImportError, Instance, Start};
+use uuv_fmi::fmi2::types::Fmi2ValueReference;
+use uuv_fmi::fmi2::Causality;
+
+/// The submarine's outputs and their names in the result.
+const TARGET_OUTPUTS: [(&str, &str); 5] = [("x", "x_r"), ("y", "y_r"), ("psi", "psi_r"), ("U", "U_r"), ("r", "r_r")];
+const PLANT_OUTPUTS: [&str; 9] = ["x", "y", "psi", "u", "v", "r", "tau_d1", "tau_d2", "tau_d3"];
+const CONTROLLER_INPUTS: [&str; 9] = ["x_r", "y_r", "psi_r", "x", "y", "psi", "u", "v", "r"];
+const TAU: [&str; 2] = ["tau_u", "tau_r"];
+
+/// The three units, in the order uuv_loop instantiates, initialises, steps and closes them.
+const TARGET: usize = 0;
+const PLANT: usize = 1;
+const CONTROLLER: usize = 2;
+const UNITS: [(&str, &str); 3] = [("target", "MotherSubmarine"), ("plant", "UuvPlant"), ("controller", "UuvController")];
+
+/// examples/scenarios.json's "paper", in its order.
+const PAPER: [(usize, &str, &str); 9] = [
+    (PLANT, "scale", "1.1"),
+    (PLANT, "fc_on", "true"),
+    (PLANT, "x0", "20.0"),
+    (PLANT, "y0", "0.0"),
+    (PLANT, "psi0", "0.0"),
+    (PLANT, "u0", "0.1"),
+    (PLANT, "v0", "0.1"),
+    (PLANT, "r0", "0.1"),
+    (CONTROLLER, "rbf_on", "true"),
+];
+
+const USAGE: &str = "usage: cosim [--preset paper] [--set target|plant|controller.NAME=VALUE]... [--stop S] [--step H] \
+[--dist DIR] [--csv PATH] [--quiet] [--profile]";
+
+struct Options {
+    dist: PathBuf,
+    stop: f64,
+    step: f64,
+    /// Start-value overrides of each unit, by name, in the order they are set.
+    overrides: [Vec<(String, String)>; 3],
+    csv: Option<PathBuf>,
+    quiet: bool,
+    profile: bool,
+}
+
+fn parse_args(args: &[String]) -> Result<Options, String> {
+    let mut o = Options {
+        dist: Path::new(env!("CARGO_MANIFEST_DIR")).join("dist"),
+        stop: 300.0,
+        step: 0.01,
+        overrides: Default::default(),
+        csv: None,
+        quiet: false,
+        profile: false,
+    };
+    let mut preset = false;
+    let mut sets = Vec::new();
+    let mut it = args.iter();
+    while let Some(arg) = it.next() {
+        let (flag, inline) = match arg.split_once('=') {
+            Some((f, v)) if f.starts_with("--") => (f, Some(v.to_string())),
+            _ => (arg.as_str(), None),
+        };
+        let mut value = |name: &str| inline.clone().or_else(|| it.next().cloned()).ok_or_else(|| format!("{name} needs a value"));
+        let number = |name: &str, text: String| text.parse::<f64>().map_err(|_| format!("{name}: {text:?} is not a number"));
+        match flag {
+            "--dist" => o.dist = PathBuf::from(value("--dist")?),
+            "--stop" => o.stop = number("--stop", value("--stop")?)?,
+            "--step" => o.step = number("--step", value("--step")?)?,
+            "--csv" => o.csv = Some(PathBuf::from(value("--csv")?)),
+            "--set" => sets.push(value("--set")?),
+            "--preset" => match value("--preset")?.as_str() {
+                "paper" => preset = true,
+                other => return Err(format!("--preset {other:?}: the only preset is \"paper\" (other scenarios are --set's on top of it)")),
+            },
+            "--quiet" => o.quiet = true,
+            "--profile" => o.profile = true,
+            other => return Err(format!("unknown option {other:?}\n{USAGE}")),
+        }
+    }
+    if preset {
+        for (unit, name, v) in PAPER {
+            o.overrides[unit].push((name.to_string(), v.to_string()));
+        }
+    }
+    for set in sets {
+        let (target, v) = set.split_once('=').ok_or_else(|| format!("--set {set:?}: expected UNIT.NAME=VALUE"))?;
+        let (unit, name) = target.split_once('.').ok_or_else(|| format!("--set {set:?}: expected UNIT.NAME=VALUE"))?;
+        let unit = UNITS
+            .iter()
+            .position(|(label, _)| *label == unit)
+            .ok_or_else(|| format!("--set {set:?}: the unit is one of target, plant, controller"))?;
+        let list = &mut o.overrides[unit];
+        match list.iter_mut().find(|(n, _)| n == name) {
+            Some(entry) => entry.1 = v.to_string(),
+            None => list.push((name.to_string(), v.to_string())),
+        }
+    }
+    Ok(o)
+}
+
+/// One FMU instance with its label for messages and the time of the call in progress.
+struct Unit {
+    label: &'static str,
+    instance: Instance,
+    t: f64,
+    initialized: bool,
+}
+
+impl Unit {
+    /// "UuvPlant: fmi2DoStep(3, 0.5) at t = 3 s: UuvPlant (UuvPlant#1): fmi2DoStep returned ..."
+    fn fail(&self, what: &str, e: ImportError) -> String {
+        format!("{}: {what} at t = {} s: {e}", self.label, self.t)
+    }
+
+    fn vrs(&self, names: &[&str], causality: Option<Causality>) -> Result<Vec<Fmi2ValueReference>, String> {
+        let md = self.instance.description();
+        names
+            .iter()
+            .map(|&n| {
+                let v = md.variable(n).map_err(|e| format!("{}: {e}", self.label))?;
+                match causality {
+                    Some(c) if v.causality != c => Err(format!("{}: {n} is not an {c:?}", self.label)),
+                    _ => Ok(v.value_reference),
+                }
+            })
+            .collect()
+    }
+
+    /// Reads Reals into `out` and checks that every one is finite.
+    fn read(&mut self, vrs: &[Fmi2ValueReference], names: &[&str], out: &mut [f64]) -> Result<(), String> {
+        self.instance.get_real(vrs, out).map_err(|e| self.fail("fmi2GetReal", e))?;
+        if out.iter().all(|x| x.is_finite()) {
+            return Ok(());
+        }
+        let bad: Vec<&str> = names.iter().zip(out.iter()).filter(|(_, x)| !x.is_finite()).map(|(n, _)| *n).collect();
+        Err(format!("{}: fmi2GetReal at t = {} s: non-finite output {bad:?}", self.label, self.t))
+    }
+
+    fn write(&mut self, vrs: &[Fmi2ValueReference], values: &[f64]) -> Result<(), String> {
+        self.instance.set_real(vrs, values).map_err(|e| self.fail("fmi2SetReal", e))
+    }
+
+    /// The overrides, each by its declared type.
+    fn set_start_values(&mut self, overrides: &[(String, String)]) -> Result<(), String> {
+        for (name, text) in overrides {
+            let md = self.instance.description();
+            let v = md.variable(name).map_err(|_| format!("{} ({}) has no variable {name:?} (--set or --preset)", self.label, md.model_name))?;
+            let vr = [v.value_reference];
+            let value = Start::parse(v.ty, text)
+                .filter(|s| !matches!(s, Start::Boolean(_)) || text == "true" || text == "false")
+                .ok_or_else(|| format!("{}.{name} is {}, and {text:?} is not one", self.label, v.ty.name()))?;
+            let what = format!("fmi2Set{}({name})", v.ty.name());
+            let result = match value {
+                Start::Real(x) => self.instance.set_real(&vr, &[x]),
+                Start::Integer(i) => self.instance.set_integer(&vr, &[i]),
+                Start::Boolean(b) => self.instance.set_boolean(&vr, &[b]),
+            };
+            result.map_err(|e| self.fail(&what, e))?;
+        }
+        Ok(())
+    }
+}
+
+/// What a run gives: the rows, their column names, the loop's wall time and per-FMU doStep times.
+struct Run {
+    names: Vec<String>,
+    rows: Vec<f64>,
+    n_steps: usize,
+    loop_time: Duration,
+    step_times: Option<[Duration; 3]>,
+    warnings: Vec<String>,
+}
+
+fn run(o: &Options) -> Result<Run, String> {
+    let (start, h) = (0.0f64, o.step);
+    let n = (o.stop / h).round_ties_even();
+    if !(h > 0.0 && h.is_finite() && n >= 1.0 && (n * h - o.stop).abs() <= 1e-9 * (n * h).abs().max(o.stop.abs())) {
+        return Err(format!("--stop {} is not a positive multiple of --step {}", o.stop, h));
+    }
+    let n_steps = n as usize;
+
+    let mut fmus = Vec::with_capacity(3);
+    for (_, model) in UNITS {
+        let path = o.dist.join(format!("{model}.fmu"));
+        if !path.is_file() {
+            return Err(format!("{} is missing: run `cargo run --release -p fmu-build` first (or give --dist)", path.display()));
+        }
+        fmus.push(Fmu::load(&path).map_err(|e| e.to_string())?);
+    }
+    let ctrl_md = fmus[CONTROLLER].description();
+    let mut ctrl_outputs: Vec<&str> = ctrl_md.variables.iter().filter(|v| v.causality == Causality::Output).map(|v| v.name.as_str()).collect();
+    for name in TAU {
+        if !ctrl_outputs.contains(&name) {
+            return Err(format!("UuvController has no output {name:?} (outputs: {ctrl_outputs:?})"));
+        }
+    }
+    ctrl_outputs.retain(|n| !TAU.contains(n));
+    ctrl_outputs.splice(0..0, TAU);
+    let mut names: Vec<String> = vec!["time".into()];
+    names.extend(TARGET_OUTPUTS.iter().map(|(_, as_name)| as_name.to_string()));
+    names.extend(PLANT_OUTPUTS.iter().map(|s| s.to_string()));
+    names.extend(ctrl_outputs.iter().map(|s| s.to_string()));
+    let ncols = names.len();
+    let (i_target, i_plant, i_ctrl) = (1, 1 + TARGET_OUTPUTS.len(), 1 + TARGET_OUTPUTS.len() + PLANT_OUTPUTS.len());
+    let mut rows = vec![0.0f64; (n_steps + 1) * ncols];
+
+    let mut units: Vec<Unit> = Vec::with_capacity(3);
+    let result = (|| -> Result<(Duration, [Duration; 3]), String> {
+        for (i, ((_, model), fmu)) in UNITS.iter().zip(&fmus).enumerate() {
+            let instance = fmu.instantiate(&format!("{model}#{i}")).map_err(|e| format!("{model}: fmi2Instantiate at t = {start} s: {e}"))?;
+            units.push(Unit { label: model, instance, t: start, initialized: false });
+            let u = units.last_mut().ok_or("no unit")?;
+            u.instance.setup_experiment(None, start, None).map_err(|e| u.fail("fmi2SetupExperiment", e))?;
+            u.instance.enter_initialization_mode().map_err(|e| u.fail("fmi2EnterInitializationMode", e))?;
+        }
+        for (u, overrides) in units.iter_mut().zip(&o.overrides) {
+            u.set_start_values(overrides)?;
+        }
+
+        let target_names: Vec<&str> = TARGET_OUTPUTS.iter().map(|(n, _)| *n).collect();
+        let vr_target = units[TARGET].vrs(&target_names, None)?;
+        let vr_plant = units[PLANT].vrs(&PLANT_OUTPUTS, None)?;
+        let vr_ctrl = units[CONTROLLER].vrs(&ctrl_outputs, None)?;
+        let vr_ctrl_in = units[CONTROLLER].vrs(&CONTROLLER_INPUTS, Some(Causality::Input))?;
+        let vr_tau = units[PLANT].vrs(&TAU, Some(Causality::Input))?;
+        let mut y_t = [0.0; TARGET_OUTPUTS.len()];
+        let mut y_p = [0.0; PLANT_OUTPUTS.len()];
+        let mut u_c = [0.0; CONTROLLER_INPUTS.len()];
+        let exchange = |y_t: &[f64], y_p: &[f64], u_c: &mut [f64; 9]| {
+            u_c[..3].copy_from_slice(&y_t[..3]);
+            u_c[3..].copy_from_slice(&y_p[..6]);
+        };
+
+        // Initialisation: the controller's inputs, hence its initial guidance state, from the
+        // submarine's and the plant's initial outputs.
+        units[TARGET].read(&vr_target, &target_names, &mut y_t)?;
+        units[PLANT].read(&vr_plant, &PLANT_OUTPUTS, &mut y_p)?;
+        exchange(&y_t, &y_p, &mut u_c);
+        units[CONTROLLER].write(&vr_ctrl_in, &u_c)?;
+        for u in units.iter_mut() {
+            u.instance.exit_initialization_mode().map_err(|e| u.fail("fmi2ExitInitializationMode", e))?;
+            u.initialized = true;
+        }
+
+        let mut step_times = [Duration::ZERO; 3];
+        let clock = Instant::now();
+        for (k, row) in rows.chunks_exact_mut(ncols).enumerate() {
+            let t = start + k as f64 * h;
+            let (time, rest) = row.split_at_mut(i_target);
+            let (y_t, rest) = rest.split_at_mut(i_plant - i_target);
+            let (y_p, y_c) = rest.split_at_mut(i_ctrl - i_plant);
+            time[0] = t;
+            units[TARGET].read(&vr_target, &target_names, y_t)?;
+            units[PLANT].read(&vr_plant, &PLANT_OUTPUTS, y_p)?;
+            exchange(y_t, y_p, &mut u_c);
+            units[CONTROLLER].write(&vr_ctrl_in, &u_c)?;
+            units[CONTROLLER].read(&vr_ctrl, &ctrl_outputs, y_c)?;
+            units[PLANT].write(&vr_tau, &y_c[..2])?;
+            if k == n_steps {
+                break;
+            }
+            for (u, spent) in units.iter_mut().zip(step_times.iter_mut()) {
+                u.t = t;
+                let t0 = o.profile.then(Instant::now);
+                u.instance.do_step(t, h).map_err(|e| u.fail(&format!("fmi2DoStep({t}, {h})"), e))?;
+                if let Some(t0) = t0 {
+                    *spent += t0.elapsed();
+                }
+            }
+            for u in units.iter_mut() {
+                u.t = start + (k + 1) as f64 * h;
+            }
+        }
+        Ok((clock.elapsed(), step_times))
+    })();
+
+    // As uuv_loop's `finally`: terminate what was initialised (a failure there changes nothing
+    // now), free every instance, in order.
+    let mut warnings = Vec::new();
+    for mut u in units {
+        if u.initialized {
+            let _ = u.instance.terminate();
+        }
+        warnings.extend(u.instance.take_log().into_iter().map(|m| format!("{}: {m}", u.label)));
+    }
+    let (loop_time, step_times) = result?;
+    Ok(Run { names, rows, n_steps, loop_time, step_times: o.profile.then_some(step_times), warnings })
+}
+
+fn column(run: &Run, name: &str) -> Result<usize, String> {
+    run.names.iter().position(|n| n == name).ok_or_else(|| format!("no column {name}"))
+}
+
+fn write_csv(run: &Run, path: &Path) -> Result<(), String> {
+    let err = |e: std::io::Error| format!("{}: {e}", path.display());
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(err)?;
+    }
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(err)?);
+    writeln!(out, "{}", run.names.join(",")).map_err(err)?;
+    for row in run.rows.chunks_exact(run.names.len()) {
+        let mut sep = "";
+        for x in row {
+            write!(out, "{sep}{x:?}").map_err(err)?;
+            sep = ",";
+        }
+        writeln!(out).map_err(err)?;
+    }
+    out.flush().map_err(err)
+}
+
+fn summary(run: &Run, o: &Options) -> Result<String, String> {
+    let ncols = run.names.len();
+    let (t, x, y, xr, yr) = (column(run, "time")?, column(run, "x")?, column(run, "y")?, column(run, "x_r")?, column(run, "y_r")?);
+    let rows: Vec<&[f64]> = run.rows.chunks_exact(ncols).collect();
+    let d = |r: &[f64]| (r[x] - r[xr]).hypot(r[y] - r[yr]);
+    let final_d = rows.last().map(|r| d(r)).unwrap_or(f64::NAN);
+    let window: Vec<f64> = rows.iter().filter(|r| r[t] >= 100.0 && r[t] <= 300.0).map(|r| d(r)).collect();
+    let rms = if window.is_empty() { f64::NAN } else { (window.iter().map(|d| d * d).sum::<f64>() / window.len() as f64).sqrt() };
+    let wall = run.loop_time.as_secs_f64();
+    let mut line = format!(
+        "cosim: {} s at h = {} s, {} steps in {:.1} ms wall (loop only): {:.0} steps/s, {:.0}x real time; \
+         final distance {:.4} m, RMS distance 100-300 s {:.4} m",
+        o.stop,
+        o.step,
+        run.n_steps,
+        wall * 1e3,
+        run.n_steps as f64 / wall,
+        o.stop / wall,
+        final_d,
+        rms
+    );
+    if let Some(times) = run.step_times {
+        let spent: Vec<String> = UNITS.iter().zip(times).map(|((_, m), d)| format!("{m} {:.1} ms", d.as_secs_f64() * 1e3)).collect();
+        let exchange = wall - times.iter().map(Duration::as_secs_f64).sum::<f64>();
+        line.push_str(&format!("\ncosim: fmi2DoStep {}; the rest (get/set, recording, timers) {:.1} ms", spent.join(", "), exchange * 1e3));
+    }
+    Ok(line)
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "-h" || a == "--help") {
+        println!("{USAGE}");
+        return ExitCode::SUCCESS;
+    }
+    let result = parse_args(&args).and_then(|o| {
+        if !o.quiet {
+            for ((label, model), overrides) in UNITS.iter().zip(&o.overrides) {
+                let set: Vec<String> = overrides.iter().map(|(n, v)| format!("{n}={v}")).collect();
+                eprintln!("cosim: {label} {model}.fmu from {}: {}", o.dist.display(), if set.is_empty() { "defaults".into() } else { set.join(" ") });
+            }
+        }
+        let run = run(&o)?;
+        if !o.quiet {
+            for w in &run.warnings {
+                eprintln!("cosim: {w}");
+            }
+        }
+        if let Some(path) = &o.csv {
+            write_csv(&run, path)?;
+        }
+        println!("{}", summary(&run, &o)?);
+        Ok(())
+    });
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("cosim: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
