@@ -1,21 +1,8 @@
 //! A minimal ZIP writer (stored entries, no compression): all an FMU archive needs, and
-//! readable by every unzip and FMI importer. Written here to keep the dependency list short.
+//! readable by every unzip and FMI importer. Written here to keep the dependency list short;
+//! the CRC is the importer's (src/fmi2/import.rs), which reads these archives back.
 
-fn crc32(data: &[u8]) -> u32 {
-    let mut table = [0u32; 256];
-    for (i, entry) in table.iter_mut().enumerate() {
-        let mut c = i as u32;
-        for _ in 0..8 {
-            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
-        }
-        *entry = c;
-    }
-    let mut crc = 0xFFFF_FFFFu32;
-    for &b in data {
-        crc = table[((crc ^ b as u32) & 0xFF) as usize] ^ (crc >> 8);
-    }
-    crc ^ 0xFFFF_FFFF
-}
+use uuv_fmi::fmi2::import::crc32;
 
 /// Writes `files` (path inside the archive, content) as a ZIP archive.
 pub fn write(files: &[(String, Vec<u8>)]) -> Vec<u8> {
@@ -69,12 +56,4 @@ pub fn write(files: &[(String, Vec<u8>)]) -> Vec<u8> {
     out.extend_from_slice(&central_offset.to_le_bytes());
     out.extend_from_slice(&0u16.to_le_bytes());
     out
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn crc32_of_known_string() {
-        assert_eq!(super::crc32(b"123456789"), 0xCBF4_3926);
-    }
 }
