@@ -19,7 +19,8 @@
 //!
 //! At the end: one line with the wall time of the loop alone (k = 0..N, without loading and
 //! initialisation), steps per second, the real-time factor, the final UUV-submarine distance
-//! and its RMS over 100-300 s. `--profile` adds the time spent in each FMU's fmi2DoStep.
+//! and its RMS over 100-300 s. `--profile` adds the time spent in each FMU's calls (fmi2DoStep, and
+//! get/set: the controller's fmi2GetReal evaluates its law, which has direct feed-through).
 //! Errors: a message naming the FMU, the call and the time, exit code 1.
 
 use std::io::Write;
@@ -195,7 +196,8 @@ struct Run {
     rows: Vec<f64>,
     n_steps: usize,
     loop_time: Duration,
-    step_times: Option<[Duration; 3]>,
+    /// With --profile: the time in each FMU's get/set and doStep calls.
+    spent: Option<[[Duration; 2]; 3]>,
     warnings: Vec<String>,
 }
 
@@ -233,7 +235,7 @@ fn run(o: &Options) -> Result<Run, String> {
     let mut rows = vec![0.0f64; (n_steps + 1) * ncols];
 
     let mut units: Vec<Unit> = Vec::with_capacity(3);
-    let result = (|| -> Result<(Duration, [Duration; 3]), String> {
+    let result = (|| -> Result<(Duration, [[Duration; 2]; 3]), String> {
         for (i, ((_, model), fmu)) in UNITS.iter().zip(&fmus).enumerate() {
             let instance = fmu.instantiate(&format!("{model}#{i}")).map_err(|e| format!("{model}: fmi2Instantiate at t = {start} s: {e}"))?;
             units.push(Unit { label: model, instance, t: start, initialized: false });
@@ -270,7 +272,18 @@ fn run(o: &Options) -> Result<Run, String> {
             u.initialized = true;
         }
 
-        let mut step_times = [Duration::ZERO; 3];
+        // With --profile, the time in each FMU's calls: [unit][get/set, doStep].
+        let mut spent = [[Duration::ZERO; 2]; 3];
+        macro_rules! timed {
+            ($unit:expr, $kind:expr, $call:expr) => {{
+                let t0 = o.profile.then(Instant::now);
+                let result = $call;
+                if let Some(t0) = t0 {
+                    spent[$unit][$kind] += t0.elapsed();
+                }
+                result
+            }};
+        }
         let clock = Instant::now();
         for (k, row) in rows.chunks_exact_mut(ncols).enumerate() {
             let t = start + k as f64 * h;
@@ -278,28 +291,24 @@ fn run(o: &Options) -> Result<Run, String> {
             let (y_t, rest) = rest.split_at_mut(i_plant - i_target);
             let (y_p, y_c) = rest.split_at_mut(i_ctrl - i_plant);
             time[0] = t;
-            units[TARGET].read(&vr_target, &target_names, y_t)?;
-            units[PLANT].read(&vr_plant, &PLANT_OUTPUTS, y_p)?;
+            timed!(TARGET, 0, units[TARGET].read(&vr_target, &target_names, y_t))?;
+            timed!(PLANT, 0, units[PLANT].read(&vr_plant, &PLANT_OUTPUTS, y_p))?;
             exchange(y_t, y_p, &mut u_c);
-            units[CONTROLLER].write(&vr_ctrl_in, &u_c)?;
-            units[CONTROLLER].read(&vr_ctrl, &ctrl_outputs, y_c)?;
-            units[PLANT].write(&vr_tau, &y_c[..2])?;
+            timed!(CONTROLLER, 0, units[CONTROLLER].write(&vr_ctrl_in, &u_c))?;
+            timed!(CONTROLLER, 0, units[CONTROLLER].read(&vr_ctrl, &ctrl_outputs, y_c))?;
+            timed!(PLANT, 0, units[PLANT].write(&vr_tau, &y_c[..2]))?;
             if k == n_steps {
                 break;
             }
-            for (u, spent) in units.iter_mut().zip(step_times.iter_mut()) {
+            for (i, u) in units.iter_mut().enumerate() {
                 u.t = t;
-                let t0 = o.profile.then(Instant::now);
-                u.instance.do_step(t, h).map_err(|e| u.fail(&format!("fmi2DoStep({t}, {h})"), e))?;
-                if let Some(t0) = t0 {
-                    *spent += t0.elapsed();
-                }
+                timed!(i, 1, u.instance.do_step(t, h)).map_err(|e| u.fail(&format!("fmi2DoStep({t}, {h})"), e))?;
             }
             for u in units.iter_mut() {
                 u.t = start + (k + 1) as f64 * h;
             }
         }
-        Ok((clock.elapsed(), step_times))
+        Ok((clock.elapsed(), spent))
     })();
 
     // As uuv_loop's `finally`: terminate what was initialised (a failure there changes nothing
@@ -311,8 +320,8 @@ fn run(o: &Options) -> Result<Run, String> {
         }
         warnings.extend(u.instance.take_log().into_iter().map(|m| format!("{}: {m}", u.label)));
     }
-    let (loop_time, step_times) = result?;
-    Ok(Run { names, rows, n_steps, loop_time, step_times: o.profile.then_some(step_times), warnings })
+    let (loop_time, spent) = result?;
+    Ok(Run { names, rows, n_steps, loop_time, spent: o.profile.then_some(spent), warnings })
 }
 
 fn column(run: &Run, name: &str) -> Result<usize, String> {
@@ -358,10 +367,12 @@ fn summary(run: &Run, o: &Options) -> Result<String, String> {
         final_d,
         rms
     );
-    if let Some(times) = run.step_times {
-        let spent: Vec<String> = UNITS.iter().zip(times).map(|((_, m), d)| format!("{m} {:.1} ms", d.as_secs_f64() * 1e3)).collect();
-        let exchange = wall - times.iter().map(Duration::as_secs_f64).sum::<f64>();
-        line.push_str(&format!("\ncosim: fmi2DoStep {}; the rest (get/set, recording, timers) {:.1} ms", spent.join(", "), exchange * 1e3));
+    if let Some(spent) = run.spent {
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        let calls: Vec<String> =
+            UNITS.iter().zip(spent).map(|((_, m), [io, step])| format!("{m} {:.1} ms doStep + {:.1} ms get/set", ms(step), ms(io))).collect();
+        let master = wall - spent.iter().flatten().map(Duration::as_secs_f64).sum::<f64>();
+        line.push_str(&format!("\ncosim: in FMU calls: {}; the master itself (copies, recording, timers) {:.1} ms", calls.join(", "), master * 1e3));
     }
     Ok(line)
 }
