@@ -7,7 +7,10 @@
 //! intermediate signals and the state's derivative from the inputs and the state, so that a
 //! co-simulation layer can integrate it (RK4) together with whatever else it integrates.
 //!
-//! State vector layout, n = number of RBF neurons (5 in the paper), length 7 + 2n:
+//! The network size is a structural constant, so every vector here has a fixed size and lives
+//! on the stack: an evaluation allocates nothing (errors aside, whose messages may).
+//!
+//! State vector layout, n = [`NEURONS`] RBF neurons (5, the paper's), length 7 + 2n = 17:
 //!
 //! | index         | symbol         | meaning                                          |
 //! |---------------|----------------|--------------------------------------------------|
@@ -24,11 +27,11 @@ pub mod rbf;
 
 use std::fmt;
 
-use nalgebra::{DVector, Vector3, Vector4};
+use nalgebra::{SVector, Vector3, Vector4};
 
 pub use guidance::{Course, Guidance, GuidanceState};
 pub use params::{Gains, NominalModel};
-pub use rbf::Rbf;
+pub use rbf::{Rbf, NEURONS};
 
 use backstepping::Errors;
 
@@ -65,51 +68,57 @@ impl fmt::Display for ControlError {
 
 impl std::error::Error for ControlError {}
 
+/// The weights of one network, theta_1^ or theta_2^ (one per neuron).
+pub type Weights = SVector<f64, NEURONS>;
+
+/// The controller state as one vector, in the layout of the module documentation.
+pub type StateVector = SVector<f64, { ControllerState::LEN }>;
+
 /// The controller's internal ODE state (see the module documentation for the layout).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControllerState {
     pub guidance: GuidanceState,
     /// theta_1^: the surge network's weights.
-    pub theta_1: DVector<f64>,
+    pub theta_1: Weights,
     /// theta_2^: the yaw network's weights.
-    pub theta_2: DVector<f64>,
+    pub theta_2: Weights,
     /// z: the state of the first-order filter that differentiates r_d.
     pub z_rd: f64,
 }
 
 impl ControllerState {
-    /// The length of the state vector for `neurons` RBF neurons: 7 + 2 n.
-    pub fn len(neurons: usize) -> usize {
-        7 + 2 * neurons
-    }
+    /// The length of the state vector: 7 + 2 n for n = [`NEURONS`] RBF neurons.
+    pub const LEN: usize = 7 + 2 * NEURONS;
 
     /// The state as one vector in the documented layout.
-    pub fn to_vector(&self) -> DVector<f64> {
-        let n = self.theta_1.len();
-        let mut x = DVector::zeros(Self::len(n));
+    pub fn to_vector(&self) -> StateVector {
+        let n = NEURONS;
+        let mut x = StateVector::zeros();
         x.fixed_rows_mut::<3>(0).copy_from(&self.guidance.eta_v);
         x.fixed_rows_mut::<3>(3).copy_from(&self.guidance.e_tilde);
-        x.rows_mut(6, n).copy_from(&self.theta_1);
-        x.rows_mut(6 + n, n).copy_from(&self.theta_2);
+        x.fixed_rows_mut::<NEURONS>(6).copy_from(&self.theta_1);
+        x.fixed_rows_mut::<NEURONS>(6 + n).copy_from(&self.theta_2);
         x[6 + 2 * n] = self.z_rd;
         x
     }
 
     /// The state from a vector in the documented layout.
-    pub fn from_slice(x: &[f64], neurons: usize) -> Result<Self, ControlError> {
-        let n = neurons;
-        if x.len() != Self::len(n) {
-            return Err(ControlError::StateLength { expected: Self::len(n), got: x.len() });
-        }
-        Ok(ControllerState {
-            guidance: GuidanceState {
-                eta_v: Vector3::from_column_slice(&x[0..3]),
-                e_tilde: Vector3::from_column_slice(&x[3..6]),
-            },
-            theta_1: DVector::from_column_slice(&x[6..6 + n]),
-            theta_2: DVector::from_column_slice(&x[6 + n..6 + 2 * n]),
+    pub fn from_vector(x: &StateVector) -> Self {
+        let n = NEURONS;
+        ControllerState {
+            guidance: GuidanceState { eta_v: x.fixed_rows::<3>(0).into_owned(), e_tilde: x.fixed_rows::<3>(3).into_owned() },
+            theta_1: x.fixed_rows::<NEURONS>(6).into_owned(),
+            theta_2: x.fixed_rows::<NEURONS>(6 + n).into_owned(),
             z_rd: x[6 + 2 * n],
-        })
+        }
+    }
+
+    /// The state from a slice in the documented layout, which must have [`ControllerState::LEN`] entries.
+    pub fn from_slice(x: &[f64]) -> Result<Self, ControlError> {
+        if x.len() != Self::LEN {
+            return Err(ControlError::StateLength { expected: Self::LEN, got: x.len() });
+        }
+        Ok(Self::from_vector(&StateVector::from_column_slice(x)))
     }
 
     fn is_finite(&self) -> bool {
@@ -199,7 +208,7 @@ pub struct Output {
     pub tau_r: f64,
     pub signals: Signals,
     /// The derivative of the controller state, in the layout of [`ControllerState::to_vector`].
-    pub state_dot: DVector<f64>,
+    pub state_dot: StateVector,
 }
 
 /// The controller: gains, nominal model and RBF network, checked once.
@@ -243,11 +252,10 @@ impl Controller {
     /// weights, and the r_d filter at the current r_d so that the first r_d' estimate is 0.
     /// The paper is silent on eta_v(0); its runs look like eta_v(0) = eta_r(0) (docs).
     pub fn initial_state(&self, eta_v0: &Vector3<f64>, inputs: &Inputs) -> Result<ControllerState, ControlError> {
-        let n = self.rbf.neurons();
         let mut state = ControllerState {
             guidance: GuidanceState::start(*eta_v0),
-            theta_1: DVector::zeros(n),
-            theta_2: DVector::zeros(n),
+            theta_1: Weights::zeros(),
+            theta_2: Weights::zeros(),
             z_rd: 0.0,
         };
         state.z_rd = self.evaluate(inputs, &state, &RateSource::Estimated)?.signals.r_d;
@@ -262,12 +270,7 @@ impl Controller {
         rates: &RateSource,
     ) -> Result<Output, ControlError> {
         let (g, p) = (&self.gains, &self.model);
-        let n = self.rbf.neurons();
         check_inputs(inputs, rates)?;
-        if state.theta_1.len() != n || state.theta_2.len() != n {
-            let got = ControllerState::len(state.theta_1.len().max(state.theta_2.len()));
-            return Err(ControlError::StateLength { expected: ControllerState::len(n), got });
-        }
         if !state.is_finite() {
             return Err(ControlError::NonFinite("the controller state"));
         }
@@ -355,7 +358,7 @@ impl Controller {
         inputs: &Inputs,
         state: &ControllerState,
         rates: &RateSource,
-    ) -> Result<DVector<f64>, ControlError> {
+    ) -> Result<StateVector, ControlError> {
         Ok(self.evaluate(inputs, state, rates)?.state_dot)
     }
 }

@@ -36,17 +36,18 @@ fn target(t: f64) -> (Vector3<f64>, Vector3<f64>) {
 }
 
 /// The closed-loop state [eta, nu, controller state].
-fn split(c: &Controller, x: &DVector<f64>) -> (Inputs, ControllerState) {
+type Loop = SVector<f64, { 6 + ControllerState::LEN }>;
+
+fn split(x: &Loop) -> (Inputs, ControllerState) {
     let eta = Vector3::new(x[0], x[1], x[2]);
     let nu = Vector3::new(x[3], x[4], x[5]);
-    let n = c.rbf().neurons();
-    let state = ControllerState::from_slice(&x.as_slice()[6..], n).expect("layout");
+    let state = ControllerState::from_slice(&x.as_slice()[6..]).expect("layout");
     (Inputs { eta_r: Vector3::zeros(), eta, nu }, state)
 }
 
 /// The controller with exact rates (target velocity known, r_d' given) at (t, x).
-fn control(c: &Controller, t: f64, x: &DVector<f64>, r_d_dot: f64) -> Output {
-    let (mut inputs, state) = split(c, x);
+fn control(c: &Controller, t: f64, x: &Loop, r_d_dot: f64) -> Output {
+    let (mut inputs, state) = split(x);
     let (eta_r, eta_r_dot) = target(t);
     inputs.eta_r = eta_r;
     c.evaluate(&inputs, &state, &RateSource::Exact { eta_r_dot, r_d_dot }).expect("finite")
@@ -54,28 +55,28 @@ fn control(c: &Controller, t: f64, x: &DVector<f64>, r_d_dot: f64) -> Output {
 
 /// The closed-loop vector field (exact plant = nominal model, no disturbance) when the
 /// controller is given `r_d_dot`.
-fn field(c: &Controller, t: f64, x: &DVector<f64>, r_d_dot: f64) -> DVector<f64> {
+fn field(c: &Controller, t: f64, x: &Loop, r_d_dot: f64) -> Loop {
     let out = control(c, t, x, r_d_dot);
-    let (inputs, _) = split(c, x);
+    let (inputs, _) = split(x);
     let (eta_dot, nu_dot) = plant(c.model(), &inputs.eta, &inputs.nu, (out.tau_u, out.tau_r), &Vector3::zeros());
-    let mut dx = DVector::zeros(x.len());
+    let mut dx = Loop::zeros();
     dx.fixed_rows_mut::<3>(0).copy_from(&eta_dot);
     dx.fixed_rows_mut::<3>(3).copy_from(&nu_dot);
-    dx.rows_mut(6, x.len() - 6).copy_from(&out.state_dot);
+    dx.fixed_rows_mut::<{ ControllerState::LEN }>(6).copy_from(&out.state_dot);
     dx
 }
 
 /// The central difference of `f` along the closed-loop field with r_d' = `r_d_dot`.
-fn along(c: &Controller, t: f64, x: &DVector<f64>, r_d_dot: f64, f: &dyn Fn(f64, &DVector<f64>) -> f64) -> f64 {
+fn along(c: &Controller, t: f64, x: &Loop, r_d_dot: f64, f: &dyn Fn(f64, &Loop) -> f64) -> f64 {
     let dx = field(c, t, x, r_d_dot);
-    (f(t + H, &(x + &dx * H)) - f(t - H, &(x - &dx * H))) / (2.0 * H)
+    (f(t + H, &(x + dx * H)) - f(t - H, &(x - dx * H))) / (2.0 * H)
 }
 
 /// The exact r_d'. r_d depends on r (through alpha_vd' and eq. (14)), and r' on tau_r, which
 /// contains m33 r_d': the exact r_d' solves rho = g(rho), g(rho) = d r_d/dt when the law is
 /// given rho. g is affine in rho (tau_r and r' are), so one secant step solves it.
-fn exact_r_d_dot(c: &Controller, t: f64, x: &DVector<f64>) -> f64 {
-    let r_d = |t: f64, x: &DVector<f64>| control(c, t, x, 0.0).signals.r_d;
+fn exact_r_d_dot(c: &Controller, t: f64, x: &Loop) -> f64 {
+    let r_d = |t: f64, x: &Loop| control(c, t, x, 0.0).signals.r_d;
     let g = |rho: f64| along(c, t, x, rho, &r_d);
     let (g0, g1) = (g(0.0), g(1.0));
     let rho = g0 / (1.0 - (g1 - g0));
@@ -84,10 +85,10 @@ fn exact_r_d_dot(c: &Controller, t: f64, x: &DVector<f64>) -> f64 {
 }
 
 /// V1 (15), V2 (21), V3 (29), V4 (35) with ideal weights theta* = 0 (exact model, f = 0).
-fn lyapunov(c: &Controller, t: f64, x: &DVector<f64>) -> [f64; 4] {
+fn lyapunov(c: &Controller, t: f64, x: &Loop) -> [f64; 4] {
     let out = control(c, t, x, 0.0);
     let s = &out.signals;
-    let (_, state) = split(c, x);
+    let (_, state) = split(x);
     let p = c.model();
     let v1 = 0.5 * (s.errors.x_e.powi(2) + s.errors.y_e.powi(2));
     let v2 = v1 + 0.5 * p.m11() * s.u_e.powi(2) + 0.5 * s.alpha_ve.powi(2);
@@ -108,14 +109,14 @@ impl Lcg {
 
 /// Random closed-loop states away from the singular set (|v_p cos psi_e| >= 0.3 m/s) and
 /// away from u = v = r = 0 (where |u|, |v|, |r| of the damping are not differentiable).
-fn random_states(c: &Controller, count: usize, weights: f64, seed: u64) -> Vec<(f64, DVector<f64>)> {
+fn random_states(c: &Controller, count: usize, weights: f64, seed: u64) -> Vec<(f64, Loop)> {
     let mut rnd = Lcg(seed);
     let n = c.rbf().neurons();
     let mut out = Vec::new();
     while out.len() < count {
         let t = 150.0 * (rnd.next() + 1.0);
         let (eta_r, _) = target(t);
-        let mut x = DVector::zeros(6 + ControllerState::len(n));
+        let mut x = Loop::zeros();
         let eta_v = eta_r + Vector3::new(3.0 * rnd.next(), 3.0 * rnd.next(), 0.3 * rnd.next());
         let e_tilde = Vector3::new(3.0 * rnd.next(), 3.0 * rnd.next(), 0.3 * rnd.next());
         x.fixed_rows_mut::<3>(6).copy_from(&eta_v);
@@ -191,7 +192,7 @@ fn adaptive_law_gives_eq_37() {
     for (t, x) in random_states(&c, 100, 20.0, 2) {
         let rho = exact_r_d_dot(&c, t, &x);
         let s = control(&c, t, &x, rho).signals;
-        let (_, state) = split(&c, &x);
+        let (_, state) = split(&x);
         if s.f1_hat.abs() > 1.0 && s.f2_hat.abs() > 1.0 {
             compensated += 1;
         }
@@ -224,9 +225,10 @@ fn state_vector_round_trips_and_checks_its_length() {
     let x = s.to_vector();
     assert_eq!(x.len(), 17);
     assert_eq!((x[0], x[1], x[2], x[8], x[15]), (1.0, 2.0, 0.3, 4.0, -1.0));
-    assert_eq!(ControllerState::from_slice(x.as_slice(), 5).unwrap(), s);
+    assert_eq!(ControllerState::from_vector(&x), s);
+    assert_eq!(ControllerState::from_slice(x.as_slice()).unwrap(), s);
     assert_eq!(
-        ControllerState::from_slice(&x.as_slice()[1..], 5),
+        ControllerState::from_slice(&x.as_slice()[1..]),
         Err(ControlError::StateLength { expected: 17, got: 16 })
     );
     assert_eq!(c.derivatives(&inputs, &s, &RateSource::Estimated).unwrap().len(), 17);
@@ -256,7 +258,7 @@ fn non_finite_inputs_and_states_are_errors() {
     let s = c.initial_state(&inputs.eta_r, &inputs).unwrap();
     let bad = Inputs { nu: Vector3::new(f64::NAN, 0.0, 0.0), ..inputs };
     assert_eq!(c.evaluate(&bad, &s, &RateSource::Estimated), Err(ControlError::NonFinite("the vehicle velocity nu")));
-    let mut bad_state = s.clone();
+    let mut bad_state = s;
     bad_state.theta_2[0] = f64::INFINITY;
     assert_eq!(
         c.evaluate(&inputs, &bad_state, &RateSource::Estimated),
@@ -295,32 +297,31 @@ struct Run {
 /// over 300 s. The plant is the nominal model times `k`, with or without eq. (42)-(43).
 fn paper_scenario(c: &Controller, k: f64, disturbed: bool) -> Run {
     let plant_p = c.model().scaled(k);
-    let n = ControllerState::len(c.rbf().neurons());
-    let rhs = |t: f64, x: &DVector<f64>| {
-        let (mut inputs, state) = split(c, x);
+    let rhs = |t: f64, x: &Loop| {
+        let (mut inputs, state) = split(x);
         inputs.eta_r = target(t).0;
         let out = c.evaluate(&inputs, &state, &RateSource::Estimated).expect("finite");
         let d = if disturbed { tau_d(t, inputs.eta[2]) } else { Vector3::zeros() };
         let (eta_dot, nu_dot) = plant(&plant_p, &inputs.eta, &inputs.nu, (out.tau_u, out.tau_r), &d);
-        let mut dx = DVector::zeros(x.len());
+        let mut dx = Loop::zeros();
         dx.fixed_rows_mut::<3>(0).copy_from(&eta_dot);
         dx.fixed_rows_mut::<3>(3).copy_from(&nu_dot);
-        dx.rows_mut(6, n).copy_from(&out.state_dot);
+        dx.fixed_rows_mut::<{ ControllerState::LEN }>(6).copy_from(&out.state_dot);
         (dx, out)
     };
     let eta_r0 = target(0.0).0;
     let inputs = Inputs { eta_r: eta_r0, eta: Vector3::new(20.0, 0.0, 0.0), nu: Vector3::new(0.1, 0.1, 0.1) };
-    let mut x = DVector::zeros(6 + n);
+    let mut x = Loop::zeros();
     x.fixed_rows_mut::<3>(0).copy_from(&inputs.eta);
     x.fixed_rows_mut::<3>(3).copy_from(&inputs.nu);
-    x.rows_mut(6, n).copy_from(&c.initial_state(&eta_r0, &inputs).unwrap().to_vector());
+    x.fixed_rows_mut::<{ ControllerState::LEN }>(6).copy_from(&c.initial_state(&eta_r0, &inputs).unwrap().to_vector());
     let (h, mut run) = (0.01, Run { min_cos_psi_e_late: 1.0, ..Run::default() });
     for i in 0..30000 {
         let t = i as f64 * h;
         let (k1, out) = rhs(t, &x);
-        let (k2, _) = rhs(t + h / 2.0, &(&x + &k1 * (h / 2.0)));
-        let (k3, _) = rhs(t + h / 2.0, &(&x + &k2 * (h / 2.0)));
-        let (k4, _) = rhs(t + h, &(&x + &k3 * h));
+        let (k2, _) = rhs(t + h / 2.0, &(x + k1 * (h / 2.0)));
+        let (k3, _) = rhs(t + h / 2.0, &(x + k2 * (h / 2.0)));
+        let (k4, _) = rhs(t + h, &(x + k3 * h));
         let s = &out.signals;
         run.max_tau_u = run.max_tau_u.max(out.tau_u.abs());
         run.max_tau_r = run.max_tau_r.max(out.tau_r.abs());

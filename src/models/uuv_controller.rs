@@ -7,16 +7,17 @@
 //! measured state), so tau_u and tau_r declare all nine inputs as dependencies: after a master
 //! sets the inputs of a communication point, it reads the forces computed from them.
 
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{SMatrix, SVector, Vector3};
 
-use crate::controller::{Controller, ControllerState, Gains, Inputs, NominalModel, Output, RateSource, Rbf};
+use crate::controller::{Controller, ControllerState, Gains, Inputs, NominalModel, Output, RateSource, Rbf, StateVector};
 use crate::fmi2::{substeps, Model, ModelError, StateReader, StateWriter, Values, Variable};
 use crate::variables;
 
 const P: NominalModel = NominalModel::TABLE_1;
 
-/// The network size: a structural choice of this FMU (the paper's five neurons).
-pub const NEURONS: usize = 5;
+/// The network size: a structural choice of this FMU (the paper's five neurons), with one
+/// centre and one width variable per neuron.
+pub use crate::controller::NEURONS;
 
 const INPUTS: &[u32] = &[V::x_r.vr(), V::y_r.vr(), V::psi_r.vr(), V::x.vr(), V::y.vr(), V::psi.vr(), V::u.vr(), V::v.vr(), V::r.vr()];
 const TARGET: &[u32] = &[V::x_r.vr(), V::y_r.vr(), V::psi_r.vr()];
@@ -134,7 +135,7 @@ fn nominal(v: &Values) -> NominalModel {
 fn rbf(v: &Values) -> Result<Rbf, ModelError> {
     let c = [V::c_1, V::c_2, V::c_3, V::c_4, V::c_5].map(|var| v.get(var.idx()));
     let b = [V::b_1, V::b_2, V::b_3, V::b_4, V::b_5].map(|var| v.get(var.idx()));
-    Rbf::new(DMatrix::from_fn(NEURONS, 4, |i, _| c[i]), DVector::from_column_slice(&b)).map_err(|e| ModelError::Error(e.to_string()))
+    Rbf::new(SMatrix::from_fn(|i, _| c[i]), SVector::from(b)).map_err(|e| ModelError::Error(e.to_string()))
 }
 
 fn controller(v: &Values) -> Result<Controller, ModelError> {
@@ -150,26 +151,23 @@ fn inputs(v: &Values) -> Inputs {
     }
 }
 
-/// The controller and its ODE state, `x` in the layout of [`ControllerState::to_vector`].
+/// The controller and its ODE state, `x` in the layout of [`ControllerState::to_vector`]
+/// (fixed-size, like everything the law uses: a step allocates nothing).
 #[derive(Clone, Debug)]
 pub struct UuvController {
     law: Controller,
-    x: DVector<f64>,
+    x: StateVector,
     rbf_on: bool,
 }
 
 impl UuvController {
-    fn state(&self, x: &DVector<f64>) -> Result<ControllerState, ModelError> {
-        ControllerState::from_slice(x.as_slice(), NEURONS).map_err(|e| ModelError::Error(e.to_string()))
-    }
-
-    fn evaluate(&self, inp: &Inputs, x: &DVector<f64>, t: f64) -> Result<Output, ModelError> {
-        let state = self.state(x)?;
+    fn evaluate(&self, inp: &Inputs, x: &StateVector, t: f64) -> Result<Output, ModelError> {
+        let state = ControllerState::from_vector(x);
         self.law.evaluate(inp, &state, &RateSource::Estimated).map_err(|e| ModelError::Error(format!("at t = {t}: {e}")))
     }
 
     /// The state's derivative; with the RBF off, the weights do not move.
-    fn rate(&self, inp: &Inputs, x: &DVector<f64>, t: f64) -> Result<DVector<f64>, ModelError> {
+    fn rate(&self, inp: &Inputs, x: &StateVector, t: f64) -> Result<StateVector, ModelError> {
         let mut dx = self.evaluate(inp, x, t)?.state_dot;
         if !self.rbf_on {
             dx.rows_mut(6, 2 * NEURONS).fill(0.0);
@@ -224,7 +222,7 @@ submarine's position and heading only, backstepping for the underactuated UUV, R
     }
 
     fn new() -> Self {
-        UuvController { law: Controller::paper(), x: DVector::zeros(ControllerState::len(NEURONS)), rbf_on: true }
+        UuvController { law: Controller::paper(), x: StateVector::zeros(), rbf_on: true }
     }
 
     /// The guidance starts on the target, eta_v(0) = eta_r(0) (or on the vehicle, by
@@ -253,13 +251,13 @@ submarine's position and heading only, backstepping for the underactuated UUV, R
         };
         let at = |tau: f64| Inputs { eta_r: held.eta_r + eta_r_rate * (tau - t), ..held };
         let (n, dt) = substeps(h, values.get(V::h_max.idx()));
-        let mut x = self.x.clone();
+        let mut x = self.x;
         for i in 0..n {
             let ti = t + i as f64 * dt;
             let k1 = self.rate(&at(ti), &x, ti)?;
-            let k2 = self.rate(&at(ti + 0.5 * dt), &(&x + &k1 * (0.5 * dt)), ti + 0.5 * dt)?;
-            let k3 = self.rate(&at(ti + 0.5 * dt), &(&x + &k2 * (0.5 * dt)), ti + 0.5 * dt)?;
-            let k4 = self.rate(&at(ti + dt), &(&x + &k3 * dt), ti + dt)?;
+            let k2 = self.rate(&at(ti + 0.5 * dt), &(x + k1 * (0.5 * dt)), ti + 0.5 * dt)?;
+            let k3 = self.rate(&at(ti + 0.5 * dt), &(x + k2 * (0.5 * dt)), ti + 0.5 * dt)?;
+            let k4 = self.rate(&at(ti + dt), &(x + k3 * dt), ti + dt)?;
             x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
         }
         if let Some(bad) = x.iter().position(|v| !v.is_finite()) {
