@@ -1,0 +1,202 @@
+//! The pure Rust models, without the FMI layer: `Model::do_step` on a model and its `Values`,
+//! and the plant's dynamics (src/models/uuv_plant/dynamics.rs) on their own. The FMI entry
+//! points are in benches/fmi.rs; the difference between the two is the FMI layer's cost.
+//!
+//! As in benches/fmi.rs, the doStep benchmarks run the paper's closed loop (plant scale 1.1,
+//! current on, RBF on) at h = 10 ms with the master's exchange before each step, outside the
+//! timed region, and go back to t = 0 after 300 s: a figure is the mean over the whole run.
+//!
+//! ```text
+//! cargo bench --bench models [-- --noplot] [FILTER]
+//! ```
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use nalgebra::Vector3;
+use uuv_fmi::fmi2::{Model, Values};
+use uuv_fmi::hull::Hydrodynamics;
+use uuv_fmi::models::uuv_plant::dynamics::{rk4_step, Forcing, State};
+use uuv_fmi::models::{mother_submarine, uuv_controller, uuv_plant, MotherSubmarine, UuvController, UuvPlant};
+
+use mother_submarine::V as S;
+use uuv_controller::V as C;
+use uuv_plant::V as P;
+
+const H: f64 = 0.01;
+const STEPS: u64 = 30_000;
+
+/// A model with its values.
+#[derive(Clone)]
+struct Unit<M: Model> {
+    model: M,
+    values: Values,
+}
+
+impl<M: Model> Unit<M> {
+    fn new() -> Self {
+        Unit { model: M::new(), values: Values::start(M::variables()) }
+    }
+
+    fn step(&mut self, t: f64) {
+        if let Err(e) = self.model.do_step(&mut self.values, t, H) {
+            panic!("{} at t = {t}: {}", M::MODEL_NAME, e.message());
+        }
+    }
+}
+
+#[derive(Clone)]
+struct Units {
+    target: Unit<MotherSubmarine>,
+    plant: Unit<UuvPlant>,
+    controller: Unit<UuvController>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Which {
+    Target,
+    Plant,
+    Controller,
+}
+
+/// The paper's scenario with the master of docs/closed-loop.md, on the models directly.
+struct ClosedLoop {
+    units: Units,
+    start: Units,
+    k: u64,
+}
+
+impl ClosedLoop {
+    fn paper() -> Self {
+        let mut u = Units { target: Unit::new(), plant: Unit::new(), controller: Unit::new() };
+        u.plant.values.set(P::scale.idx(), 1.1);
+        let ok = |r: Result<(), uuv_fmi::fmi2::ModelError>| r.unwrap_or_else(|e| panic!("initialisation: {}", e.message()));
+        ok(u.target.model.initialize(&mut u.target.values, 0.0));
+        ok(u.plant.model.initialize(&mut u.plant.values, 0.0));
+        Self::set_inputs(&mut u);
+        ok(u.controller.model.initialize(&mut u.controller.values, 0.0));
+        ClosedLoop { start: u.clone(), units: u, k: 0 }
+    }
+
+    fn t(&self) -> f64 {
+        self.k as f64 * H
+    }
+
+    fn set_inputs(u: &mut Units) {
+        let (t, p, c) = (&u.target.values, &u.plant.values, &mut u.controller.values);
+        for (from, to) in [(S::x, C::x_r), (S::y, C::y_r), (S::psi, C::psi_r)] {
+            c.set(to.idx(), t.get(from.idx()));
+        }
+        for (from, to) in [(P::x, C::x), (P::y, C::y), (P::psi, C::psi), (P::u, C::u), (P::v, C::v), (P::r, C::r)] {
+            c.set(to.idx(), p.get(from.idx()));
+        }
+    }
+
+    /// The master's exchange at t_k: controller inputs, the law (direct feed-through), tau.
+    fn exchange(&mut self) {
+        let t = self.t();
+        let u = &mut self.units;
+        Self::set_inputs(u);
+        if let Err(e) = u.controller.model.refresh_outputs(&mut u.controller.values, t) {
+            panic!("UuvController outputs at t = {t}: {}", e.message());
+        }
+        for (from, to) in [(C::tau_u, P::tau_u), (C::tau_r, P::tau_r)] {
+            u.plant.values.set(to.idx(), u.controller.values.get(from.idx()));
+        }
+    }
+
+    /// One communication step; returns the time spent in `timed`'s do_step.
+    fn advance(&mut self, timed: Which) -> Duration {
+        if self.k == STEPS {
+            self.units.clone_from(&self.start);
+            self.k = 0;
+        }
+        self.exchange();
+        let t = self.t();
+        let mut spent = Duration::ZERO;
+        for which in [Which::Target, Which::Plant, Which::Controller] {
+            let clock = (which == timed).then(Instant::now);
+            match which {
+                Which::Target => self.units.target.step(t),
+                Which::Plant => self.units.plant.step(t),
+                Which::Controller => self.units.controller.step(t),
+            }
+            if let Some(clock) = clock {
+                spent = clock.elapsed();
+            }
+        }
+        self.k += 1;
+        spent
+    }
+
+    fn run_to(&mut self, seconds: f64) {
+        while self.t() < seconds - 0.5 * H {
+            self.advance(Which::Target);
+        }
+        self.exchange();
+    }
+}
+
+fn do_step(c: &mut Criterion) {
+    let mut g = c.benchmark_group("models");
+    for (name, which) in [("UuvController_doStep", Which::Controller), ("UuvPlant_doStep", Which::Plant)] {
+        let mut lp = ClosedLoop::paper();
+        g.bench_function(name, |b| b.iter_custom(|iters| (0..iters).map(|_| lp.advance(which)).sum()));
+    }
+    let start = ClosedLoop::paper().units.target;
+    let mut target = start.clone();
+    let mut k = 0u64;
+    g.bench_function("MotherSubmarine_doStep", |b| {
+        b.iter(|| {
+            if k == STEPS {
+                target.clone_from(&start);
+                k = 0;
+            }
+            target.step(k as f64 * H);
+            k += 1;
+        })
+    });
+    g.finish();
+}
+
+/// The pieces, at t = 100 s of the paper's run.
+fn pieces(c: &mut Criterion) {
+    let mut lp = ClosedLoop::paper();
+    lp.run_to(100.0);
+    let t = lp.t();
+    let mut g = c.benchmark_group("models");
+
+    // One evaluation of the control law with its outputs written (what fmi2GetReal does after
+    // a set); a doStep makes 4 per internal RK4 step, plus 2.
+    let ctrl = &mut lp.units.controller;
+    g.bench_function("UuvController_law", |b| {
+        b.iter(|| {
+            if let Err(e) = ctrl.model.refresh_outputs(black_box(&mut ctrl.values), t) {
+                panic!("{}", e.message());
+            }
+        })
+    });
+
+    // The plant's dynamics at the same instant, with the tau of that instant.
+    let v = &lp.units.plant.values;
+    let g_ = |var: P| v.get(var.idx());
+    let x = State { eta: Vector3::new(g_(P::x), g_(P::y), g_(P::psi)), nu: Vector3::new(g_(P::u), g_(P::v), g_(P::r)) };
+    let hydro = Hydrodynamics::TABLE_1.scaled(1.1);
+    let forcing = Forcing { tau: Vector3::new(g_(P::tau_u), 0.0, g_(P::tau_r)), fc_gain: 1.0, f_earth: Vector3::zeros() };
+    let dt = g_(P::h_max);
+    g.bench_function("UuvPlant_rk4_step", |b| b.iter(|| rk4_step(black_box(&hydro), black_box(&forcing), black_box(t), black_box(&x), black_box(dt))));
+    g.bench_function("UuvPlant_rhs", |b| b.iter(|| black_box(&forcing).rhs(black_box(&hydro), black_box(t), black_box(&x))));
+    g.finish();
+}
+
+fn config() -> Criterion {
+    Criterion::default().warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_millis(2500)).sample_size(50)
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = do_step, pieces
+}
+criterion_main!(benches);
