@@ -6,6 +6,7 @@
 use std::ffi::{CStr, CString};
 use std::os::raw::c_char;
 use std::ptr::{null, null_mut};
+use std::sync::Mutex;
 
 use uuv_fmi::fmi2::types::*;
 use uuv_fmi::fmi2::{Causality, State, VarType, Variability, Variable, CALLS};
@@ -38,12 +39,20 @@ macro_rules! api_from_exports {
     };
 }
 
+/// A loaded library, kept for the rest of the process.
+struct Kept(uuv_fmi::fmi2::import::Library);
+// SAFETY: only stored, never used or closed, so no thread ever touches it.
+unsafe impl Send for Kept {}
+static KEPT: Mutex<Vec<Kept>> = Mutex::new(Vec::new());
+
 /// Loads a binary with the importer's dlopen and resolves every function; panics naming a
 /// missing one. The library stays loaded for the rest of the process (tests copy the table
-/// into every `Subject`).
+/// into every `Subject`), reachable from a static, so valgrind sees no leak.
 pub fn load(path: &std::path::Path) -> Api {
     let lib = uuv_fmi::fmi2::import::Library::open(path).unwrap_or_else(|e| panic!("{e}"));
-    *Box::leak(Box::new(lib)).functions()
+    let api = *lib.functions();
+    KEPT.lock().unwrap().push(Kept(lib));
+    api
 }
 
 /// What the suite needs to know of the model under test.
