@@ -41,18 +41,19 @@ thread_local! {
 }
 
 /// Keeps a panic inside an FMI call from writing to stderr: it is caught and reported through
-/// the importer's logger instead. Panics elsewhere (a Rust host that links this library) still
-/// reach the previous hook. The hook belongs to this library's own copy of std.
+/// the importer's logger instead. Panics elsewhere (a Rust host that links this library) are
+/// printed as the default hook would print them. The hook belongs to this library's own copy of
+/// std; it is a plain function, so installing it allocates nothing that an unloaded library
+/// would leave behind.
 fn silence_panics() {
+    fn hook(info: &std::panic::PanicHookInfo<'_>) {
+        if !IN_FMI_CALL.with(|c| c.get()) {
+            let thread = std::thread::current();
+            eprintln!("thread '{}' {info}", thread.name().unwrap_or("<unnamed>"));
+        }
+    }
     static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let previous = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
-            if !IN_FMI_CALL.with(|c| c.get()) {
-                previous(info)
-            }
-        }))
-    });
+    ONCE.call_once(|| std::panic::set_hook(Box::new(hook)));
 }
 
 /// `catch_unwind`, with the panic hook told that a panic here is caught and logged.
