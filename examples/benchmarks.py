@@ -70,6 +70,15 @@ def run(cmd, check=True, **kw):
 # The machine
 
 
+def cpu_seconds() -> tuple[float, float, float]:
+    """(wall clock, CPU seconds of the whole machine, CPU seconds of this script and its
+    finished children), to tell how busy other jobs kept the machine."""
+    fields = [int(x) for x in pathlib.Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:9]]
+    busy = sum(fields) - fields[3] - fields[4]  # without idle and iowait
+    own = os.times()
+    return time.monotonic(), busy / os.sysconf("SC_CLK_TCK"), own.user + own.system + own.children_user + own.children_system
+
+
 def machine() -> dict:
     cpu = "unknown CPU"
     logical = 0
@@ -98,7 +107,7 @@ def machine() -> dict:
         "numpy": numpy.__version__,
         "commit": head,
         "dirty": dirty,
-        "load_start": os.getloadavg()[0],
+        "cpu_start": cpu_seconds(),
     }
 
 
@@ -115,11 +124,16 @@ def criterion(bench: str, quick: bool) -> str:
     return run(args).stdout
 
 
-def estimate(group: str, name: str) -> float:
-    """The median time per iteration in ns."""
-    path = CRITERION / group / name / "new" / "estimates.json"
-    with open(path, encoding="utf-8") as f:
-        return json.load(f)["median"]["point_estimate"]
+def estimate(group: str, name: str) -> tuple[float, float]:
+    """(median, fastest sample) of the time per iteration, in ns. Another job on the machine
+    slows some samples down, never speeds one up: the fastest sample is the cost of the code
+    with the least interference."""
+    new = CRITERION / group / name / "new"
+    with open(new / "estimates.json", encoding="utf-8") as f:
+        median = json.load(f)["median"]["point_estimate"]
+    with open(new / "sample.json", encoding="utf-8") as f:
+        sample = json.load(f)
+    return median, min(t / n for t, n in zip(sample["times"], sample["iters"]))
 
 
 def sizes(stdout: str) -> dict:
@@ -239,39 +253,45 @@ def table(m: dict, e: dict, size: dict, loop: dict, py: dict, alloc: dict) -> st
     def section(title):
         rows.append(f"| **{title}** | | | | |")
 
-    timer = e["fmi/timer_overhead"]
-    section("(a) Criterion, per call (median of 50 samples)")
-    law, rk4 = e["models/UuvController_law"], e["models/UuvPlant_rk4_step"]
+    med = {k: v[0] for k, v in e.items()}
+
+    def both(key, per=1):
+        """The median, and the fastest sample in parentheses."""
+        median, fastest = e[key]
+        return f"{ns(median / per)} ({ns(fastest / per)})"
+
+    timer = med["fmi/timer_overhead"]
+    section("(a) Criterion, per call: median of 50 samples (fastest sample)")
+    law, rk4 = med["models/UuvController_law"], med["models/UuvPlant_rk4_step"]
     for model, target, unit_note in [
         ("UuvController", TARGET_CONTROLLER_STEP, lambda pure: f"= {pure / law:.1f} x one law evaluation with its outputs written ({ns(law)})"),
         ("UuvPlant", TARGET_PLANT_STEP, lambda pure: f"= {pure / rk4:.1f} x one RK4 step ({ns(rk4)})"),
         ("MotherSubmarine", TARGET_SUBMARINE_STEP, lambda pure: "closed form, one internal step"),
     ]:
-        fmi, pure = e[f"fmi/{model}_doStep"], e[f"models/{model}_doStep"]
+        fmi, pure = med[f"fmi/{model}_doStep"], med[f"models/{model}_doStep"]
         timed = f"; both include one Instant pair ({ns(timer)})" if model != "MotherSubmarine" else ""
-        row(f"{model} fmi2DoStep, 10 ms", ns(fmi), f"<= {ns(target)}", verdict(fmi / target),
-            f"pure model {ns(pure)} (FMI / pure {fmi / pure:.2f}) {unit_note(pure)}{timed}")
+        row(f"{model} fmi2DoStep, 10 ms", both(f"fmi/{model}_doStep"), f"<= {ns(target)}", verdict(fmi / target),
+            f"pure model {both(f'models/{model}_doStep')} (FMI / pure {fmi / pure:.2f}) {unit_note(pure)}{timed}")
     for what, key, n in [
         ("fmi2SetReal, the controller's 9 inputs", "UuvController_setReal_9", 9),
         ("fmi2GetReal, the controller's 2 outputs", "UuvController_getReal_2", 2),
         ("fmi2SetReal, 1 input", "UuvController_setReal_1", 1),
         ("fmi2GetReal, 1 output", "UuvController_getReal_1", 1),
     ]:
-        t = e[f"fmi/{key}"]
-        row(what, f"{ns(t)} per call, {ns(t / n)} per value", f"<= {ns(TARGET_GET_SET_CALL)} per call", verdict(t / TARGET_GET_SET_CALL),
+        t = med[f"fmi/{key}"]
+        row(what, f"{both(f'fmi/{key}')} per call, {ns(t / n)} per value", f"<= {ns(TARGET_GET_SET_CALL)} per call", verdict(t / TARGET_GET_SET_CALL),
             "outputs up to date (no set since the last get)" if "get" in key else "values checked (type, causality, finite, min/max) before any is written")
-    sg = e["fmi/UuvController_setReal_9_getReal_2"]
-    row("fmi2SetReal 9 + fmi2GetReal 2 (the master's exchange with the controller)", ns(sg), "—", "—",
-        f"the first get after a set evaluates the law (direct feed-through); one evaluation, pure: {ns(law)}")
-    rhs = e["models/UuvPlant_rhs"]
-    row("UuvPlant RK4 step of 1 ms, pure dynamics", ns(rk4), "—", "—",
+    row("fmi2SetReal 9 + fmi2GetReal 2 (the master's exchange with the controller)", both("fmi/UuvController_setReal_9_getReal_2"), "—", "—",
+        f"the first get after a set evaluates the law (direct feed-through); one evaluation, pure: {both('models/UuvController_law')}")
+    rhs = med["models/UuvPlant_rhs"]
+    row("UuvPlant RK4 step of 1 ms, pure dynamics", both("models/UuvPlant_rk4_step"), "—", "—",
         f"= {rk4 / rhs:.1f} right-hand sides of {ns(rhs)} (eq. (1)-(2), tau_d of eq. (42)-(43))")
-    step = e["fmi/closed_loop_step"]
+    step = med["fmi/closed_loop_step"]
     budget = TARGET_RUST_LOOP_MS * 1e6 / N_STEPS
-    row("closed-loop step in process (exchange + 3 fmi2DoStep)", ns(step), f"<= {ns(budget)} (100 ms / {N_STEPS})", verdict(step / budget),
+    row("closed-loop step in process (exchange + 3 fmi2DoStep)", both("fmi/closed_loop_step"), f"<= {ns(budget)} (100 ms / {N_STEPS})", verdict(step / budget),
         f"x {N_STEPS} = {secs(step * N_STEPS / 1e9)}: the floor of a master that calls these entry points")
 
-    section(f"(b) the paper's scenario, {STOP:.0f} s at {STEP * 1e3:.0f} ms ({N_STEPS} steps), best of {py['runs']} runs")
+    section(f"(b) the paper's scenario, {STOP:.0f} s at {STEP * 1e3:.0f} ms ({N_STEPS} steps), best of {py['runs']}")
     if "error" in loop:
         row("Rust master (target/release/examples/cosim)", "not available", f"<= {TARGET_RUST_LOOP_MS:.0f} ms", "—", loop["error"])
     else:
@@ -308,11 +328,12 @@ def table(m: dict, e: dict, size: dict, loop: dict, py: dict, alloc: dict) -> st
             if mine and (mine["instance"], mine["serialized_state"]) != (inst, state):
                 row(f"{model} sizes in tests/allocations.rs", f"{inst} B, {state} B", "—", "—", "differ from (c)")
 
-    load_end = os.getloadavg()[0]
+    (wall0, busy0, own0), (wall1, busy1, own1) = m["cpu_start"], cpu_seconds()
+    others = max(0.0, (busy1 - busy0) - (own1 - own0)) / (wall1 - wall0)
     dirty = f", uncommitted changes in {', '.join(m['dirty'])}" if m["dirty"] else ""
     head = [
         f"Machine: {m['cpu']}, {m['cores']} logical cores; {m['rustc']}; Python {m['python']}, fmpy {m['fmpy']}, NumPy {m['numpy']}.",
-        f"Code: commit {m['commit']}{dirty}. Load average {m['load_start']:.1f} at the start, {load_end:.1f} at the end.",
+        f"Code: commit {m['commit']}{dirty}. Other jobs kept {others:.2f} of the {m['cores']} cores busy on average during the run.",
         "",
         "| what | measured | target | measured / target | notes |",
         "|---|---|---|---|---|",
