@@ -3,8 +3,9 @@
 Measured in this run, in this order:
 
 (a) the Criterion benchmarks (benches/models.rs: the pure Rust models; benches/fmi.rs: the FMI
-    entry points in process), read from target/criterion/*/*/new/estimates.json (median of
-    the samples), against: per 10 ms communication step UuvController doStep <= 1 us, UuvPlant
+    entry points in process), read from target/criterion/*/*/new/ (the median of the 50
+    samples and the fastest sample; with --rounds N, from the round with the lowest median),
+    against: per 10 ms communication step UuvController doStep <= 1 us, UuvPlant
     doStep <= 2 us, MotherSubmarine doStep <= 100 ns, FMI get/set <= 50 ns per call;
 (b) the paper's scenario, 300 s at 10 ms, run by the Rust master (examples/cosim.rs, the wall
     time of its loop as it prints it), by the fmpy master (examples/uuv_loop.py `run()`) and by
@@ -19,7 +20,7 @@ master, so every figure is of the code in the tree. Progress goes to stderr, the
 stdout; --write-docs also puts it into docs/benchmarks.md between the marker comments.
 
 Usage (from the repository root):
-    .venv/bin/python examples/benchmarks.py [--write-docs] [--runs N] [--quick]
+    .venv/bin/python examples/benchmarks.py [--write-docs] [--runs N] [--rounds N] [--quick]
 """
 
 from __future__ import annotations
@@ -261,7 +262,8 @@ def table(m: dict, e: dict, size: dict, loop: dict, py: dict, alloc: dict) -> st
         return f"{ns(median / per)} ({ns(fastest / per)})"
 
     timer = med["fmi/timer_overhead"]
-    section("(a) Criterion, per call: median of 50 samples (fastest sample)")
+    rounds = f", the round of {m['rounds']} with the lowest median" if m["rounds"] > 1 else ""
+    section(f"(a) Criterion, per call: median of 50 samples (fastest sample){rounds}")
     law, rk4 = med["models/UuvController_law"], med["models/UuvPlant_rk4_step"]
     for model, target, unit_note in [
         ("UuvController", TARGET_CONTROLLER_STEP, lambda pure: f"= {pure / law:.1f} x one law evaluation with its outputs written ({ns(law)})"),
@@ -289,7 +291,7 @@ def table(m: dict, e: dict, size: dict, loop: dict, py: dict, alloc: dict) -> st
     step = med["fmi/closed_loop_step"]
     budget = TARGET_RUST_LOOP_MS * 1e6 / N_STEPS
     row("closed-loop step in process (exchange + 3 fmi2DoStep)", both("fmi/closed_loop_step"), f"<= {ns(budget)} (100 ms / {N_STEPS})", verdict(step / budget),
-        f"x {N_STEPS} = {secs(step * N_STEPS / 1e9)}: the floor of a master that calls these entry points")
+        f"x {N_STEPS} = {secs(step * N_STEPS / 1e9)}: the Rust master's calls in one binary (the master in (b) calls the same code through dlopen)")
 
     section(f"(b) the paper's scenario, {STOP:.0f} s at {STEP * 1e3:.0f} ms ({N_STEPS} steps), best of {py['runs']}")
     if "error" in loop:
@@ -355,22 +357,27 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--write-docs", action="store_true", help="rewrite the table in docs/benchmarks.md")
     ap.add_argument("--runs", type=int, default=3, help="runs of each closed-loop master (best is kept)")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="runs of the Criterion benchmarks; each figure is from the round with the lowest median (interference only slows down)")
     ap.add_argument("--quick", action="store_true", help="short Criterion measurements (a trial run, not for the docs)")
     args = ap.parse_args(argv)
     if args.quick and args.write_docs:
         ap.error("--quick figures are not for the docs")
 
     m = machine()
+    m["rounds"] = args.rounds
     run(["cargo", "run", "--release", "-p", "fmu-build"])
-    say("criterion: benches/models.rs")
-    criterion("models", args.quick)
-    say("criterion: benches/fmi.rs")
-    size = sizes(criterion("fmi", args.quick))
-    e = {}
-    for group in ("models", "fmi"):
-        for d in sorted((CRITERION / group).iterdir()):
-            if (d / "new" / "estimates.json").exists():
-                e[f"{group}/{d.name}"] = estimate(group, d.name)
+    e, size = {}, {}
+    for r in range(args.rounds):
+        for group in ("models", "fmi"):
+            say(f"criterion: benches/{group}.rs, round {r + 1} of {args.rounds}")
+            out = criterion(group, args.quick)
+            size = sizes(out) or size
+            for d in sorted((CRITERION / group).iterdir()):
+                if (d / "new" / "estimates.json").exists():
+                    key, got = f"{group}/{d.name}", estimate(group, d.name)
+                    if key not in e or got[0] < e[key][0]:
+                        e[key] = got
     say(f"Rust master, paper scenario, best of {args.runs}")
     loop = rust_master(args.runs)
     py = python_masters(args.runs)
