@@ -4,6 +4,8 @@
 
 pub mod abi;
 pub mod description;
+// The loader dlopens a shared library: Unix only (the FMU binaries themselves also build for Windows).
+#[cfg(unix)]
 pub mod import;
 pub mod instance;
 pub mod model;
