@@ -1,5 +1,6 @@
-//! fmu-build: builds the release cdylibs and packages dist/<Model>.fmu, with the model
-//! description generated from the models' declarations; keeps modelDescription/<Model>.xml.
+//! fmu-build: builds the release cdylibs (for Linux, and for Windows in `windows.rs`) and
+//! packages dist/<Model>.fmu, with the model description generated from the models'
+//! declarations; keeps modelDescription/<Model>.xml.
 //!
 //! Usage: `cargo run --release -p fmu-build -- [COMMAND] [--out DIR]`
 //! - no command: build and package every FMU into dist/ (or DIR);
@@ -7,6 +8,7 @@
 //!   checked-in files differ from what the code generates);
 //! - `check`: compare modelDescription/*.xml with what the code generates (exit 1 on a difference).
 
+mod windows;
 mod zip;
 
 use std::path::{Path, PathBuf};
@@ -55,16 +57,21 @@ fn build(root: &Path) -> Result<PathBuf, String> {
     if !status.success() {
         return Err("cargo build of the FMU binaries failed".into());
     }
-    let target = std::env::var("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|_| root.join("target"));
-    Ok(target.join("release"))
+    Ok(target_dir(root).join("release"))
 }
 
-fn package(out: &Path, release: &Path, fmu: &FmuInfo) -> Result<PathBuf, String> {
+fn target_dir(root: &Path) -> PathBuf {
+    std::env::var("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|_| root.join("target"))
+}
+
+fn package(out: &Path, release: &Path, dll: &Path, fmu: &FmuInfo) -> Result<PathBuf, String> {
     let lib = release.join(format!("lib{}.so", fmu.crate_name));
     let binary = std::fs::read(&lib).map_err(|e| format!("{}: {e}", lib.display()))?;
+    let dll = std::fs::read(dll).map_err(|e| format!("{}: {e}", dll.display()))?;
     let files = vec![
         ("modelDescription.xml".to_string(), (fmu.model_description)().into_bytes()),
         (format!("binaries/linux64/{}.so", fmu.name), binary),
+        (format!("binaries/win64/{}.dll", fmu.name), dll),
         ("documentation/index.html".to_string(), (fmu.documentation)().into_bytes()),
     ];
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
@@ -87,8 +94,10 @@ fn run() -> Result<(), String> {
         None => root.join("dist"),
     };
     let release = build(&root)?;
-    for fmu in FMUS {
-        let path = package(&out, &release, fmu)?;
+    let crates: Vec<&str> = FMUS.iter().map(|fmu| fmu.crate_name).collect();
+    let dlls = windows::build_dlls(&root, &target_dir(&root), &crates)?;
+    for (fmu, dll) in FMUS.iter().zip(&dlls) {
+        let path = package(&out, &release, dll, fmu)?;
         println!("{}", path.display());
     }
     if let Err(e) = check_descriptions(&root) {
