@@ -10,7 +10,8 @@ cd "$(dirname "$0")"
 say() { printf '\n== %s\n' "$*"; }
 
 # Debian packages: libclang-dev (bindgen in fmi-sys, for the signature test), valgrind (the C-ABI
-# suite runs once under it), binutils (objdump, for the export and dependency checks).
+# suite runs once under it), binutils (objdump, for the export and dependency checks),
+# gcc-mingw-w64-x86-64 (the linker of the Windows DLLs, fmu-build/src/windows.rs).
 ensure_debian() {
     local missing=()
     for pkg in "$@"; do
@@ -38,7 +39,16 @@ ensure_venv() {
     fi
 }
 
+# The Rust target of the Windows DLLs (rustup's toolchains have only the host's by default).
+ensure_windows_target() {
+    if command -v rustup >/dev/null && ! rustup target list --installed | grep -qx x86_64-pc-windows-gnu; then
+        say "adding the Rust target x86_64-pc-windows-gnu"
+        rustup target add x86_64-pc-windows-gnu
+    fi
+}
+
 build() {
+    ensure_windows_target
     say "building and packaging the FMUs (dist/)"
     cargo run -q --release -p fmu-build
 }
@@ -54,6 +64,7 @@ for line in sys.stdin:
 }
 
 cmd_main() {
+    ensure_debian gcc-mingw-w64-x86-64
     ensure_venv
     build
     say "MotherSubmarine alone through fmpy"
@@ -63,7 +74,7 @@ cmd_main() {
 }
 
 cmd_test() {
-    ensure_debian libclang-dev valgrind binutils
+    ensure_debian libclang-dev valgrind binutils gcc-mingw-w64-x86-64
     ensure_venv
     build
     say "model descriptions are up to date"
