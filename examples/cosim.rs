@@ -7,6 +7,7 @@
 //! ```text
 //! cargo run --release --example cosim -- [--preset paper] [--set UNIT.NAME=VALUE]... [--stop 300]
 //!     [--step 0.01] [--dist DIR] [--csv PATH] [--quiet] [--profile]
+//!     [--metrics] [--diverge-at D] [--rms-window A,B] [--tau-r-limit X] [--envelope-bin S]
 //! ```
 //!
 //! UNIT is `target` (MotherSubmarine), `plant` (UuvPlant) or `controller` (UuvController); the
@@ -22,6 +23,16 @@
 //! and its RMS over 100-300 s. `--profile` adds the time spent in each FMU's calls (fmi2DoStep, and
 //! get/set: the controller's fmi2GetReal evaluates its law, which has direct feed-through).
 //! Errors: a message naming the FMU, the call and the time, exit code 1.
+//!
+//! `--metrics` (for examples/robustness.py, whose workers should not parse 30000-row CSVs)
+//! prints one JSON line instead of that summary: the RMS of the UUV-submarine distance over
+//! `--rms-window` (default 100,300 s), its final and largest value, max |tau_u| and |tau_r|
+//! over the run and after 5 s, the fraction of the samples after 30 s with |tau_r| >=
+//! `--tau-r-limit` (if given), and the envelope: per bin of `--envelope-bin` s (default 1) the
+//! largest |tau_u|, |tau_r| and distance. A run that fails after initialisation (fmi2Discard or
+//! fmi2Error from a doStep, a non-finite value, or with `--diverge-at D` a distance above D m)
+//! is then a result, `{"diverged": true, "t": .., "reason": ..}` with exit code 0, never
+//! numbers; errors before the loop still exit with code 1.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -58,7 +69,13 @@ const PAPER: [(usize, &str, &str); 9] = [
 ];
 
 const USAGE: &str = "usage: cosim [--preset paper] [--set target|plant|controller.NAME=VALUE]... [--stop S] [--step H] \
-[--dist DIR] [--csv PATH] [--quiet] [--profile]";
+[--dist DIR] [--csv PATH] [--quiet] [--profile] [--metrics] [--diverge-at D] [--rms-window A,B] [--tau-r-limit X] \
+[--envelope-bin S]";
+
+/// The metrics' fixed times (s): the peaks "after 5 s" leave out the initial transient, the
+/// time at the tau_r limit is counted after 30 s.
+const PEAKS_AFTER: f64 = 5.0;
+const LIMIT_AFTER: f64 = 30.0;
 
 struct Options {
     dist: PathBuf,
@@ -69,6 +86,16 @@ struct Options {
     csv: Option<PathBuf>,
     quiet: bool,
     profile: bool,
+    metrics: Option<Metrics>,
+    /// A run whose UUV-submarine distance exceeds this (m) stops as diverged.
+    diverge_at: Option<f64>,
+}
+
+/// What `--metrics` computes.
+struct Metrics {
+    rms_window: (f64, f64),
+    tau_r_limit: Option<f64>,
+    envelope_bin: f64,
 }
 
 fn parse_args(args: &[String]) -> Result<Options, String> {
@@ -80,8 +107,12 @@ fn parse_args(args: &[String]) -> Result<Options, String> {
         csv: None,
         quiet: false,
         profile: false,
+        metrics: None,
+        diverge_at: None,
     };
     let mut preset = false;
+    let mut metrics = false;
+    let (mut rms_window, mut tau_r_limit, mut envelope_bin) = ((100.0, 300.0), None, 1.0);
     let mut sets = Vec::new();
     let mut it = args.iter();
     while let Some(arg) = it.next() {
@@ -103,8 +134,28 @@ fn parse_args(args: &[String]) -> Result<Options, String> {
             },
             "--quiet" => o.quiet = true,
             "--profile" => o.profile = true,
+            "--metrics" => metrics = true,
+            "--diverge-at" => o.diverge_at = Some(number("--diverge-at", value("--diverge-at")?)?),
+            "--rms-window" => {
+                let text = value("--rms-window")?;
+                let (a, b) = text.split_once(',').ok_or_else(|| format!("--rms-window {text:?}: expected A,B (s)"))?;
+                rms_window = (number("--rms-window", a.to_string())?, number("--rms-window", b.to_string())?);
+                if !(rms_window.0 <= rms_window.1) {
+                    return Err(format!("--rms-window {text:?}: A must not exceed B"));
+                }
+            }
+            "--tau-r-limit" => tau_r_limit = Some(number("--tau-r-limit", value("--tau-r-limit")?)?),
+            "--envelope-bin" => {
+                envelope_bin = number("--envelope-bin", value("--envelope-bin")?)?;
+                if !(envelope_bin > 0.0 && envelope_bin.is_finite()) {
+                    return Err(format!("--envelope-bin {envelope_bin}: must be positive"));
+                }
+            }
             other => return Err(format!("unknown option {other:?}\n{USAGE}")),
         }
+    }
+    if metrics {
+        o.metrics = Some(Metrics { rms_window, tau_r_limit, envelope_bin });
     }
     if preset {
         for (unit, name, v) in PAPER {
@@ -199,6 +250,8 @@ struct Run {
     /// With --profile: the time in each FMU's get/set and doStep calls.
     spent: Option<[[Duration; 2]; 3]>,
     warnings: Vec<String>,
+    /// With --metrics: the time and message of a failure after initialisation.
+    diverged: Option<(f64, String)>,
 }
 
 fn run(o: &Options) -> Result<Run, String> {
@@ -235,6 +288,8 @@ fn run(o: &Options) -> Result<Run, String> {
     let mut rows = vec![0.0f64; (n_steps + 1) * ncols];
 
     let mut units: Vec<Unit> = Vec::with_capacity(3);
+    // The communication point the loop has reached, NaN before it starts.
+    let mut t_loop = f64::NAN;
     let result = (|| -> Result<(Duration, [[Duration; 2]; 3]), String> {
         for (i, ((_, model), fmu)) in UNITS.iter().zip(&fmus).enumerate() {
             let instance = fmu.instantiate(&format!("{model}#{i}")).map_err(|e| format!("{model}: fmi2Instantiate at t = {start} s: {e}"))?;
@@ -293,6 +348,13 @@ fn run(o: &Options) -> Result<Run, String> {
             time[0] = t;
             timed!(TARGET, 0, units[TARGET].read(&vr_target, &target_names, y_t))?;
             timed!(PLANT, 0, units[PLANT].read(&vr_plant, &PLANT_OUTPUTS, y_p))?;
+            t_loop = t;
+            if let Some(d_max) = o.diverge_at {
+                let d = (y_p[0] - y_t[0]).hypot(y_p[1] - y_t[1]);
+                if !(d <= d_max) {
+                    return Err(format!("the UUV-submarine distance {d} m exceeds --diverge-at {d_max} m at t = {t} s"));
+                }
+            }
             exchange(y_t, y_p, &mut u_c);
             timed!(CONTROLLER, 0, units[CONTROLLER].write(&vr_ctrl_in, &u_c))?;
             timed!(CONTROLLER, 0, units[CONTROLLER].read(&vr_ctrl, &ctrl_outputs, y_c))?;
@@ -320,8 +382,13 @@ fn run(o: &Options) -> Result<Run, String> {
         }
         warnings.extend(u.instance.take_log().into_iter().map(|m| format!("{}: {m}", u.label)));
     }
-    let (loop_time, spent) = result?;
-    Ok(Run { names, rows, n_steps, loop_time, spent: o.profile.then_some(spent), warnings })
+    let (loop_time, spent) = match result {
+        Err(message) if o.metrics.is_some() && !t_loop.is_nan() => {
+            return Ok(Run { names, rows: Vec::new(), n_steps, loop_time: Duration::ZERO, spent: None, warnings, diverged: Some((t_loop, message)) });
+        }
+        result => result?,
+    };
+    Ok(Run { names, rows, n_steps, loop_time, spent: o.profile.then_some(spent), warnings, diverged: None })
 }
 
 fn column(run: &Run, name: &str) -> Result<usize, String> {
@@ -377,6 +444,78 @@ fn summary(run: &Run, o: &Options) -> Result<String, String> {
     Ok(line)
 }
 
+/// A JSON string literal.
+fn json_string(text: &str) -> String {
+    let mut out = String::with_capacity(text.len() + 2);
+    out.push('"');
+    for c in text.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+/// Finite numbers as JSON (Rust's shortest round-trip repr is valid JSON for them).
+fn json_numbers(xs: &[f64]) -> String {
+    let items: Vec<String> = xs.iter().map(|x| format!("{x:?}")).collect();
+    format!("[{}]", items.join(","))
+}
+
+/// `--metrics`: one JSON line (see the header).
+fn metrics_json(run: &Run, m: &Metrics) -> Result<String, String> {
+    if let Some((t, reason)) = &run.diverged {
+        return Ok(format!("{{\"diverged\":true,\"t\":{t:?},\"reason\":{}}}", json_string(reason)));
+    }
+    let ncols = run.names.len();
+    let [t, x, y, xr, yr, tu, tr] = ["time", "x", "y", "x_r", "y_r", "tau_u", "tau_r"].map(|n| column(run, n));
+    let (t, x, y, xr, yr, tu, tr) = (t?, x?, y?, xr?, yr?, tu?, tr?);
+    let rows: Vec<&[f64]> = run.rows.chunks_exact(ncols).collect();
+    let d = |r: &[f64]| (r[x] - r[xr]).hypot(r[y] - r[yr]);
+    let (a, b) = m.rms_window;
+    let window: Vec<f64> = rows.iter().filter(|r| r[t] >= a && r[t] <= b).map(|r| d(r)).collect();
+    if window.is_empty() {
+        return Err(format!("--rms-window {a},{b} holds no communication point"));
+    }
+    let rms = (window.iter().map(|d| d * d).sum::<f64>() / window.len() as f64).sqrt();
+    let max_abs = |col: usize, after: f64| rows.iter().filter(|r| r[t] >= after).map(|r| r[col].abs()).fold(0.0, f64::max);
+    let late: Vec<&&[f64]> = rows.iter().filter(|r| r[t] >= LIMIT_AFTER).collect();
+    let at_limit = match m.tau_r_limit {
+        Some(limit) if !late.is_empty() => format!("{:?}", late.iter().filter(|r| r[tr].abs() >= limit).count() as f64 / late.len() as f64),
+        _ => "null".to_string(),
+    };
+    let n_bins = ((rows.last().map_or(0.0, |r| r[t]) / m.envelope_bin).ceil() as usize).max(1);
+    let mut envelope = [vec![0.0f64; n_bins], vec![0.0f64; n_bins], vec![0.0f64; n_bins]];
+    for r in &rows {
+        let i = ((r[t] / m.envelope_bin) as usize).min(n_bins - 1);
+        for (e, value) in envelope.iter_mut().zip([r[tu].abs(), r[tr].abs(), d(r)]) {
+            e[i] = e[i].max(value);
+        }
+    }
+    let tau_r_limit = m.tau_r_limit.map_or("null".to_string(), |x| format!("{x:?}"));
+    Ok(format!(
+        "{{\"diverged\":false,\"rms\":{rms:?},\"rms_window\":[{a:?},{b:?}],\"final_distance\":{:?},\"max_distance\":{:?},\
+         \"max_tau_u\":{:?},\"max_tau_r\":{:?},\"max_tau_u_after_5\":{:?},\"max_tau_r_after_5\":{:?},\
+         \"tau_r_limit\":{tau_r_limit},\"at_limit_after_30\":{at_limit},\"loop_ms\":{:?},\
+         \"envelope\":{{\"bin\":{:?},\"tau_u\":{},\"tau_r\":{},\"distance\":{}}}}}",
+        rows.last().map_or(f64::NAN, |r| d(r)),
+        rows.iter().map(|r| d(r)).fold(0.0, f64::max),
+        max_abs(tu, f64::NEG_INFINITY),
+        max_abs(tr, f64::NEG_INFINITY),
+        max_abs(tu, PEAKS_AFTER),
+        max_abs(tr, PEAKS_AFTER),
+        run.loop_time.as_secs_f64() * 1e3,
+        m.envelope_bin,
+        json_numbers(&envelope[0]),
+        json_numbers(&envelope[1]),
+        json_numbers(&envelope[2]),
+    ))
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.iter().any(|a| a == "-h" || a == "--help") {
@@ -396,10 +535,13 @@ fn main() -> ExitCode {
                 eprintln!("cosim: {w}");
             }
         }
-        if let Some(path) = &o.csv {
+        if let Some(path) = o.csv.as_ref().filter(|_| run.diverged.is_none()) {
             write_csv(&run, path)?;
         }
-        println!("{}", summary(&run, &o)?);
+        match &o.metrics {
+            Some(m) => println!("{}", metrics_json(&run, m)?),
+            None => println!("{}", summary(&run, &o)?),
+        }
         Ok(())
     });
     match result {
