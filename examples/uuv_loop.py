@@ -34,6 +34,19 @@ default, the target position is moved on with the guidance's own velocity: targe
 docs/uuv-controller.md). Nothing lags a step: row
 k's tau is computed from row k's measurements and is the force applied over [t_k, t_{k+1}).
 
+`run(..., master="jacobi")` exchanges after the steps instead (Jacobi): initialisation as above,
+then over [t_k, t_{k+1}) each FMU holds the outputs read after the previous doStep (at k = 0 the
+outputs read after initialisation), so the plant is driven by the tau the controller computed
+at t_k from the measurements of t_{k-1}: its direct feed-through is not resolved, one step of
+delay in the loop, the difference to the default is first order in the step.
+
+`run(..., master="fmpy-ssp")` is the algorithm of fmpy's SSP simulator
+(fmpy.ssp.simulation.simulate_ssp, fmpy 0.3.32), reproduced call for call so that
+dist/UuvTracking.ssp can be checked against it (tests/test_ssp.py, docs/using-ssp.md): nothing is
+exchanged in Initialization Mode (the controller starts from its zero inputs), every coupling
+value is 0 over the first step, and then it is "jacobi". In both, row k is still the outputs
+read at t_k (the controller's: with the inputs it held over the step to t_k).
+
 Every FMI call is status-checked (fmpy raises on fmi2Discard, fmi2Error, fmi2Fatal) and every
 value read is checked for NaN/inf; a failure stops the run with a `LoopError` naming the FMU, the
 call, the time and the FMU's last log messages.
@@ -303,12 +316,17 @@ class _Unit:
 # The master
 
 
-def run(scenario: Scenario, dist=DEFAULT_DIST) -> dict[str, np.ndarray]:
-    """Runs `scenario` and returns every signal at t_k = k step, k = 0..N (row 0: after
-    initialisation). Keys: time; x_r, y_r, psi_r, U_r, r_r (submarine); x, y, psi, u, v, r,
+MASTERS = ("feedthrough", "jacobi", "fmpy-ssp")
+
+
+def run(scenario: Scenario, dist=DEFAULT_DIST, master: str = "feedthrough") -> dict[str, np.ndarray]:
+    """Runs `scenario` with `master` (one of MASTERS, see the module's docstring) and returns
+    every signal at t_k = k step, k = 0..N (row 0: after initialisation). Keys: time; x_r, y_r, psi_r, U_r, r_r (submarine); x, y, psi, u, v, r,
     tau_d1..3 (plant); every controller output by its own name; f1, f2 (the actual uncertainty
     of eq. (33), computed from the recorded signals and the scenario's true and nominal
     parameters, see `uncertainty`)."""
+    if master not in MASTERS:
+        raise ValueError(f"unknown master {master!r} (one of {MASTERS})")
     dist = pathlib.Path(dist)
     start, h = 0.0, float(scenario.step)
     n_steps = round(scenario.stop_time / h)
@@ -344,8 +362,9 @@ def run(scenario: Scenario, dist=DEFAULT_DIST) -> dict[str, np.ndarray]:
 
         # Initialisation: the controller's inputs, hence its initial guidance state, from the
         # submarine's and the plant's initial outputs.
-        y_t, y_p = read_target(), read_plant()
-        write_ctrl(np.concatenate([y_t[:3], y_p[:6]]))
+        if master != "fmpy-ssp":
+            y_t, y_p = read_target(), read_plant()
+            write_ctrl(np.concatenate([y_t[:3], y_p[:6]]))
         for unit in units:
             unit.exit_initialization()
 
@@ -353,9 +372,16 @@ def run(scenario: Scenario, dist=DEFAULT_DIST) -> dict[str, np.ndarray]:
             t = start + k * h
             y_t = read_target()
             y_p = read_plant()
-            write_ctrl(np.concatenate([y_t[:3], y_p[:6]]))
-            y_c = read_ctrl()
-            write_tau(y_c[:2])
+            if master == "feedthrough":
+                write_ctrl(np.concatenate([y_t[:3], y_p[:6]]))
+                y_c = read_ctrl()
+                write_tau(y_c[:2])
+            else:
+                y_c = read_ctrl()
+                if k < n_steps:
+                    first = k == 0 and master == "fmpy-ssp"
+                    write_ctrl(np.zeros(9) if first else np.concatenate([y_t[:3], y_p[:6]]))
+                    write_tau(np.zeros(2) if first else y_c[:2])
             row = rows[k]
             row[0] = t
             row[i_target:i_plant] = y_t

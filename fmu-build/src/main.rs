@@ -3,12 +3,13 @@
 //! declarations; keeps modelDescription/<Model>.xml.
 //!
 //! Usage: `cargo run --release -p fmu-build -- [COMMAND] [--out DIR]`
-//! - no command: build and package every FMU into dist/ (or DIR);
+//! - no command: build and package every FMU into dist/ (or DIR), then dist/UuvTracking.ssp;
 //! - `descriptions`: write modelDescription/<Model>.xml (commit them: a test fails when the
 //!   checked-in files differ from what the code generates);
 //! - `check`: compare modelDescription/*.xml with what the code generates (exit 1 on a difference).
 
 mod windows;
+mod ssp;
 mod zip;
 
 use std::path::{Path, PathBuf};
@@ -100,6 +101,8 @@ fn run() -> Result<(), String> {
         let path = package(&out, &release, dll, fmu)?;
         println!("{}", path.display());
     }
+    // The SSP packs the FMUs just written, so it comes after them.
+    println!("{}", ssp::package(&root, &out)?.display());
     if let Err(e) = check_descriptions(&root) {
         eprintln!("fmu-build: warning: modelDescription/ {e}");
     }
