@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MotherSubmarine" guid="{c5edde2c-f8aa-df97-4e55-905c86e1716f}" description="The manoeuvring mother submarine of Xu, Wang, Zhang (2015), eq. (41): position and heading of the target" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MotherSubmarine" guid="{bbf1757b-9279-d759-de9f-c8336d8c982c}" description="The manoeuvring mother submarine of Xu, Wang, Zhang (2015), eq. (41): position and heading of the target" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MotherSubmarine" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -16,6 +16,9 @@
     </Unit>
     <Unit name="m/s">
       <BaseUnit m="1" s="-1"/>
+    </Unit>
+    <Unit name="1">
+      <BaseUnit/>
     </Unit>
   </UnitDefinitions>
   <LogCategories>
@@ -69,6 +72,33 @@
     <ScalarVariable name="r" valueReference="13" description="Diagnostic only, not for the controller: true yaw rate psi_r'" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
+    <ScalarVariable name="fix_period" valueReference="14" description="Acoustic fixes: time between two measurements; fix k is measured at t_k = k fix_period" causality="parameter" variability="fixed" initial="exact">
+      <Real start="1.0" unit="s" min="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="fix_sigma" valueReference="15" description="Acoustic fixes: standard deviation of the Gaussian position noise, on each of x and y" causality="parameter" variability="fixed" initial="exact">
+      <Real start="0.5" unit="m" min="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="fix_latency" valueReference="16" description="Acoustic fixes: delay from measurement to delivery; fix k arrives at t_k + fix_latency" causality="parameter" variability="fixed" initial="exact">
+      <Real start="0.5" unit="s" min="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="fix_dropout" valueReference="17" description="Acoustic fixes: probability that a fix is lost" causality="parameter" variability="fixed" initial="exact">
+      <Real start="0.0" unit="1" min="0.0" max="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="fix_seed" valueReference="18" description="Acoustic fixes: seed; the noise and dropout of fix k are a pure function of (fix_seed, k)" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="x_fix" valueReference="19" description="Newest delivered acoustic fix of x: x_r(t_fix) + noise (0 before the first fix)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="y_fix" valueReference="20" description="Newest delivered acoustic fix of y: y_r(t_fix) + noise (0 before the first fix)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="t_fix" valueReference="21" description="Time at which the newest delivered fix was measured (its age is time - t_fix; -1 before the first fix)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="s"/>
+    </ScalarVariable>
+    <ScalarVariable name="n_fix" valueReference="22" description="Number of acoustic fixes delivered so far (0 before the first): a new value means a new fix" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -77,6 +107,10 @@
       <Unknown index="12" dependencies=""/>
       <Unknown index="13" dependencies=""/>
       <Unknown index="14" dependencies=""/>
+      <Unknown index="20" dependencies=""/>
+      <Unknown index="21" dependencies=""/>
+      <Unknown index="22" dependencies=""/>
+      <Unknown index="23" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="10" dependencies="1 2 3 4"/>
@@ -84,6 +118,10 @@
       <Unknown index="12" dependencies="1 2 3 5 6 7"/>
       <Unknown index="13" dependencies="1 2 3 5 6 7"/>
       <Unknown index="14" dependencies="1 2 3 5 6 7"/>
+      <Unknown index="20" dependencies="1 2 3 4 5 6 7 8 15 16 17 18 19"/>
+      <Unknown index="21" dependencies="1 2 3 4 5 6 7 8 15 16 17 18 19"/>
+      <Unknown index="22" dependencies="15 17 18 19"/>
+      <Unknown index="23" dependencies="15 17 18 19"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -5,7 +5,8 @@ import shutil
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave, fmi2Error
 
 from conftest import fmu_file
 
@@ -136,3 +137,132 @@ def test_a_refused_value_raises_and_loses_nothing(fmu, tmp_path):
     x, y, _, _, _ = analytic(np.array([2.0]))
     assert s.get("x", "y") == pytest.approx([x[0], y[0]], abs=1e-12)
     s.close()
+
+
+# ---------------------------------------------------------------------------------------------
+# Acoustic fixes: x_fix, y_fix, t_fix, n_fix (docs/mother-submarine.md)
+
+
+def newest_fix_index(t, period=1.0, latency=0.5):
+    """The index of the newest fix delivered by time t (-1 before the first), from the schedule."""
+    return np.floor((np.asarray(t) - latency) / period + 1e-9).astype(int)
+
+
+def test_fixes_arrive_on_schedule_with_the_stated_noise(fmu):
+    res = simulate_fmu(fmu, stop_time=300.0, output_interval=0.01)
+    t = res["time"]
+    k = newest_fix_index(t)
+    assert np.array_equal(res["n_fix"], np.maximum(k + 1, 0))
+    assert np.array_equal(res["t_fix"], np.where(k >= 0, k * 1.0, -1.0))
+    assert np.all(res["x_fix"][k < 0] == 0.0)
+    # Age of the fix in hand: between the latency and latency + period.
+    age = (t - res["t_fix"])[k >= 0]
+    assert age.min() >= 0.5 - 1e-9 and age.max() < 1.5
+    # The error of each distinct fix against eq. (41) at its measurement time.
+    first = np.unique(res["n_fix"][k >= 0], return_index=True)[1]
+    idx = np.flatnonzero(k >= 0)[first]
+    t_k = res["t_fix"][idx]
+    x, y, _, _, _ = analytic(t_k)
+    ex, ey = res["x_fix"][idx] - x, res["y_fix"][idx] - y
+    n = len(t_k)
+    print(f"{n} fixes: error mean {ex.mean():.3f} {ey.mean():.3f} m, std {ex.std():.3f} {ey.std():.3f} m "
+          f"(sigma 0.5), correlation {np.corrcoef(ex, ey)[0, 1]:.3f}")
+    assert n == 300
+    # Five standard errors: 0.5/sqrt(300) = 0.029 for a mean, 0.5/sqrt(600) = 0.020 for a std.
+    assert abs(ex.mean()) < 0.15 and abs(ey.mean()) < 0.15
+    assert abs(ex.std() - 0.5) < 0.1 and abs(ey.std() - 0.5) < 0.1
+    assert abs(np.corrcoef(ex, ey)[0, 1]) < 5 / np.sqrt(n)
+    # The true outputs are untouched by the fixes.
+    x, y, _, _, _ = analytic(t)
+    assert np.max(np.abs(res["x"] - x)) < 1e-9 and np.max(np.abs(res["y"] - y)) < 1e-9
+
+
+class FixSlave(Slave):
+    """A slave with Integer access, for fix_seed and n_fix."""
+
+    def __init__(self, path, tmp, name, reals=None, seed=None):
+        self.md = read_model_description(path)
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        unzipdir = extract(path, unzipdir=str(tmp / name))
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipdir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self.fmu.instantiate()
+        self.fmu.setupExperiment(startTime=0.0)
+        for k, v in (reals or {}).items():
+            self.fmu.setReal([self.vr[k]], [v])
+        if seed is not None:
+            self.fmu.setInteger([self.vr["fix_seed"]], [seed])
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+        self.t = 0.0
+
+    def fixes(self):
+        return (*self.get("x_fix", "y_fix", "t_fix"), self.fmu.getInteger([self.vr["n_fix"]])[0])
+
+
+def test_fix_seed_and_n_fix_are_integers_end_to_end(fmu, tmp_path):
+    md = read_model_description(fmu)
+    types = {v.name: v.type for v in md.modelVariables}
+    assert types["fix_seed"] == "Integer" and types["n_fix"] == "Integer"
+    a = FixSlave(fmu, tmp_path, "seed1", seed=1)
+    b = FixSlave(fmu, tmp_path, "seed7", seed=7)
+    assert a.fmu.getInteger([a.vr["fix_seed"]]) == [1] and b.fmu.getInteger([b.vr["fix_seed"]]) == [7]
+    for _ in range(100):
+        a.step(0.1)
+        b.step(0.1)
+    fa, fb = a.fixes(), b.fixes()
+    assert fa[2:] == fb[2:] == (9.0, 10)  # same schedule: fix 9 (measured at 9 s) is the 10th
+    assert fa[0] != fb[0] and fa[1] != fb[1]  # another seed, another noise
+    a.close()
+    b.close()
+
+
+def test_fixes_do_not_depend_on_the_step_nor_on_a_restored_state(fmu, tmp_path):
+    params = {"fix_period": 0.3, "fix_latency": 0.45, "fix_dropout": 0.25, "fix_sigma": 2.0}
+    fine = FixSlave(fmu, tmp_path, "fine", params, seed=-3)
+    coarse = FixSlave(fmu, tmp_path, "coarse", params, seed=-3)
+    for _ in range(3000):
+        fine.step(0.01)
+    for _ in range(12):
+        coarse.step(2.5)
+    assert fine.fixes() == coarse.fixes()
+    assert fine.fixes()[3] > 50
+    state = fine.fmu.getFMUstate()
+    t_saved = fine.t
+    for _ in range(500):
+        fine.step(0.01)
+    after = fine.fixes()
+    fine.fmu.setFMUstate(state)
+    fine.t = t_saved
+    assert fine.fixes() != after
+    fine.step(5.0)
+    assert fine.fixes() == after
+    fine.fmu.freeFMUstate(state)
+    fine.close()
+    coarse.close()
+
+
+def test_dropout_loses_fixes(fmu):
+    res = simulate_fmu(fmu, stop_time=300.5, output_interval=0.5, start_values={"fix_dropout": 0.4})
+    n = int(res["n_fix"][-1])
+    # 301 fixes made by 300.5 s, each kept with probability 0.6: 180.6 expected, sd 8.5.
+    assert 180.6 - 5 * 8.5 < n < 180.6 + 5 * 8.5, n
+    t_fix = res["t_fix"][res["n_fix"] > 0]
+    assert np.all(t_fix == np.round(t_fix)) and np.all(np.diff(t_fix) >= 0)
+    assert np.max(np.diff(np.unique(t_fix))) > 1.0  # some fix was lost
+    none = simulate_fmu(fmu, stop_time=10.0, output_interval=0.5, start_values={"fix_dropout": 1.0})
+    assert np.all(none["n_fix"] == 0) and np.all(none["t_fix"] == -1.0)
+
+
+@pytest.mark.parametrize("name, value", [("fix_period", 0.0), ("fix_sigma", -0.1), ("fix_latency", -1.0),
+                                         ("fix_dropout", 1.5)])
+def test_fix_parameters_out_of_range_are_refused(fmu, tmp_path, name, value):
+    md = read_model_description(fmu)
+    unzipdir = extract(fmu, unzipdir=str(tmp_path / f"raw_{name}"))
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="MotherSubmarine", instanceName="r")
+    slave.instantiate()
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    with pytest.raises(FMICallException) as refused:
+        slave.setReal([vr[name]], [value])
+    assert refused.value.status == fmi2Error
+    slave.freeInstance()

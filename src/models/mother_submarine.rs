@@ -5,10 +5,16 @@
 //! Heading is the course angle psi_r = atan2(y_r', x_r'), kept continuous through ±pi by
 //! unwrapping on internal steps of at most `h_max`. The true speed and yaw rate are outputs
 //! for diagnostics and plots only: the paper's controller must never need them.
+//!
+//! Beside the true position, the acoustic fixes a UUV really gets ([`acoustic`]): noisy, late,
+//! now and then lost, each stamped with its measurement time (x_fix, y_fix, t_fix, n_fix).
+
+pub mod acoustic;
 
 use crate::fmi2::{Model, ModelError, StateReader, StateWriter, Values, Variable};
 use crate::gnc::unwrap_towards;
 use crate::variables;
+use acoustic::{Fix, FixSchedule, Receiver};
 
 variables! {
     /// The variables of [`MotherSubmarine`]; discriminants are the value references.
@@ -33,8 +39,41 @@ variables! {
             .output().unit("m/s").initial_depends_on(HEADING_KNOWNS),
         r = Variable::real("Diagnostic only, not for the controller: true yaw rate psi_r'")
             .output().unit("rad/s").initial_depends_on(HEADING_KNOWNS),
+        fix_period = Variable::real("Acoustic fixes: time between two measurements; fix k is measured at t_k = k fix_period")
+            .parameter(1.0).unit("s").min(1e-3),
+        fix_sigma = Variable::real("Acoustic fixes: standard deviation of the Gaussian position noise, on each of x and y")
+            .parameter(0.5).unit("m").min(0.0),
+        fix_latency = Variable::real("Acoustic fixes: delay from measurement to delivery; fix k arrives at t_k + fix_latency")
+            .parameter(0.5).unit("s").min(0.0),
+        fix_dropout = Variable::real("Acoustic fixes: probability that a fix is lost").parameter(0.0).unit("1").min(0.0).max(1.0),
+        fix_seed = Variable::integer("Acoustic fixes: seed; the noise and dropout of fix k are a pure function of (fix_seed, k)").parameter(1.0),
+        x_fix = Variable::real("Newest delivered acoustic fix of x: x_r(t_fix) + noise (0 before the first fix)")
+            .output().unit("m").initial_depends_on(FIX_KNOWNS),
+        y_fix = Variable::real("Newest delivered acoustic fix of y: y_r(t_fix) + noise (0 before the first fix)")
+            .output().unit("m").initial_depends_on(FIX_KNOWNS),
+        t_fix = Variable::real("Time at which the newest delivered fix was measured (its age is time - t_fix; -1 before the first fix)")
+            .output().unit("s").initial_depends_on(FIX_TIME_KNOWNS),
+        n_fix = Variable::integer("Number of acoustic fixes delivered so far (0 before the first): a new value means a new fix")
+            .output().initial_depends_on(FIX_TIME_KNOWNS),
     }
 }
+
+const FIX_TIME_KNOWNS: &[u32] = &[V::fix_period.vr(), V::fix_latency.vr(), V::fix_dropout.vr(), V::fix_seed.vr()];
+const FIX_KNOWNS: &[u32] = &[
+    V::A_x.vr(),
+    V::w_x.vr(),
+    V::phi_x.vr(),
+    V::x_0.vr(),
+    V::A_y.vr(),
+    V::w_y.vr(),
+    V::phi_y.vr(),
+    V::y_0.vr(),
+    V::fix_period.vr(),
+    V::fix_sigma.vr(),
+    V::fix_latency.vr(),
+    V::fix_dropout.vr(),
+    V::fix_seed.vr(),
+];
 
 const HEADING_KNOWNS: &[u32] = &[V::A_x.vr(), V::w_x.vr(), V::phi_x.vr(), V::A_y.vr(), V::w_y.vr(), V::phi_y.vr()];
 
@@ -110,10 +149,22 @@ impl Trajectory {
     }
 }
 
-/// The internal state: the heading's last value (which fixes its branch).
+/// The internal state: the heading's last value (which fixes its branch) and the fixes
+/// received so far.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MotherSubmarine {
     psi: f64,
+    fixes: Receiver,
+}
+
+fn fix_schedule(v: &Values) -> FixSchedule {
+    FixSchedule {
+        period: v.get(V::fix_period.idx()),
+        sigma: v.get(V::fix_sigma.idx()),
+        latency: v.get(V::fix_latency.idx()),
+        dropout: v.get(V::fix_dropout.idx()),
+        seed: v.get_int(V::fix_seed.idx()),
+    }
 }
 
 impl MotherSubmarine {
@@ -130,6 +181,19 @@ impl MotherSubmarine {
         values.set(V::psi.idx(), self.psi);
         values.set(V::U.idx(), k.speed());
         values.set(V::r.idx(), k.yaw_rate());
+    }
+
+    /// Takes in the fixes delivered by time `t` and writes the newest.
+    fn receive_fixes(&mut self, values: &mut Values, traj: &Trajectory, t: f64) {
+        self.fixes.advance(&fix_schedule(values), t, |t_k| {
+            let k = traj.at(t_k);
+            (k.x, k.y)
+        });
+        let (x, y, t_fix) = self.fixes.last.map_or((0.0, 0.0, -1.0), |f| (f.x, f.y, f.t));
+        values.set(V::x_fix.idx(), x);
+        values.set(V::y_fix.idx(), y);
+        values.set(V::t_fix.idx(), t_fix);
+        values.set(V::n_fix.idx(), self.fixes.count as f64);
     }
 }
 
@@ -154,13 +218,16 @@ U and r (true speed and yaw rate) are diagnostic outputs for plots: the controll
     }
 
     fn new() -> Self {
-        MotherSubmarine { psi: 0.0 }
+        MotherSubmarine { psi: 0.0, fixes: Receiver { next: 0, count: 0, last: None } }
     }
 
     fn initialize(&mut self, values: &mut Values, t0: f64) -> Result<(), ModelError> {
-        let k = Trajectory::from_values(values).at(t0);
+        let traj = Trajectory::from_values(values);
+        let k = traj.at(t0);
         self.psi = if k.speed() >= U_MIN { k.y_dot.atan2(k.x_dot) } else { 0.0 };
         self.write_outputs(values, &k);
+        self.fixes = Receiver::new(&fix_schedule(values), t0);
+        self.receive_fixes(values, &traj, t0);
         Ok(())
     }
 
@@ -173,15 +240,38 @@ U and r (true speed and yaw rate) are diagnostic outputs for plots: the controll
         let k = traj.at(t + h);
         self.track_heading(&k);
         self.write_outputs(values, &k);
+        self.receive_fixes(values, &traj, t + h);
         Ok(())
     }
 
     fn save(&self, out: &mut StateWriter) {
         out.f64(self.psi);
+        out.u64(self.fixes.next);
+        out.u64(self.fixes.count);
+        out.bool(self.fixes.last.is_some());
+        if let Some(f) = self.fixes.last {
+            out.u64(f.k);
+            out.f64s(&[f.t, f.x, f.y]);
+        }
     }
 
     fn load(&mut self, _values: &Values, input: &mut StateReader) -> Result<(), String> {
-        self.psi = input.f64()?;
+        let psi = input.f64()?;
+        let (next, count) = (input.u64()?, input.u64()?);
+        let last = if input.bool()? {
+            let k = input.u64()?;
+            let mut txy = [0.0; 3];
+            input.f64s_into(&mut txy)?;
+            Some(Fix { k, t: txy[0], x: txy[1], y: txy[2] })
+        } else {
+            None
+        };
+        let finite = psi.is_finite() && last.is_none_or(|f| f.t.is_finite() && f.x.is_finite() && f.y.is_finite());
+        if !finite || count > next || last.is_some_and(|f| f.k >= next) {
+            return Err("the serialised MotherSubmarine state is not consistent (non-finite, or a fix count beyond the fixes made)".into());
+        }
+        self.psi = psi;
+        self.fixes = Receiver { next, count, last };
         Ok(())
     }
 }
@@ -260,5 +350,91 @@ mod tests {
         assert_eq!(v.get(V::psi.idx()), 0.0);
         assert_eq!(v.get(V::r.idx()), 0.0);
         assert_eq!(v.get(V::U.idx()), 0.0);
+    }
+
+    fn fix_outputs(v: &Values) -> (f64, f64, f64, f64) {
+        (v.get(V::x_fix.idx()), v.get(V::y_fix.idx()), v.get(V::t_fix.idx()), v.get(V::n_fix.idx()))
+    }
+
+    #[test]
+    fn fixes_with_the_defaults_arrive_half_a_second_late_once_a_second() {
+        let mut v = values();
+        let mut m = MotherSubmarine::new();
+        m.initialize(&mut v, 0.0).unwrap();
+        assert_eq!(fix_outputs(&v), (0.0, 0.0, -1.0, 0.0));
+        let schedule = fix_schedule(&v);
+        let mut t = 0.0;
+        for i in 1..=1000i64 {
+            m.do_step(&mut v, t, 0.01).unwrap();
+            t += 0.01;
+            // Fix k is delivered at k + 0.5 s: at step i (t = i/100) the newest is floor(t - 0.5).
+            let newest = (i - 50).div_euclid(100);
+            let (x, y, t_fix, n_fix) = fix_outputs(&v);
+            if newest < 0 {
+                assert_eq!((t_fix, n_fix), (-1.0, 0.0), "t = {t}");
+                continue;
+            }
+            let k = newest as u64;
+            let (zx, zy) = schedule.unit_noise(k);
+            assert_eq!((t_fix, n_fix), (k as f64, (k + 1) as f64), "t = {t}");
+            let tk = k as f64;
+            assert_eq!((x, y), (100.0 * (0.02 * tk).sin() + 0.5 * zx, 50.0 * (0.04 * tk).sin() + 0.5 * zy));
+        }
+        // The true outputs are eq. (41) as before.
+        assert!((v.get(V::x.idx()) - 100.0 * (0.02 * t).sin()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn fixes_do_not_depend_on_the_communication_step_nor_on_a_restored_state() {
+        let run = |h: f64, n: usize, restore_at: Option<usize>| {
+            let mut v = values();
+            v.set(V::fix_dropout.idx(), 0.25);
+            v.set(V::fix_period.idx(), 0.3);
+            v.set(V::fix_seed.idx(), 42.0);
+            let mut m = MotherSubmarine::new();
+            m.initialize(&mut v, 0.0).unwrap();
+            for i in 0..n {
+                if restore_at == Some(i) {
+                    let mut w = StateWriter::default();
+                    m.save(&mut w);
+                    let saved = v.clone();
+                    // Run on with other fixes made, then come back.
+                    m.do_step(&mut v, i as f64 * h, 17.0 * h).unwrap();
+                    v = saved;
+                    let mut r = StateReader::new(&w.bytes);
+                    m.load(&v, &mut r).unwrap();
+                    assert_eq!(r.remaining(), 0);
+                }
+                m.do_step(&mut v, i as f64 * h, h).unwrap();
+            }
+            fix_outputs(&v)
+        };
+        let fine = run(0.01, 6000, None);
+        assert!(fine.3 > 100.0);
+        assert_eq!(fine, run(1.5, 40, None));
+        assert_eq!(fine, run(60.0, 1, None));
+        assert_eq!(fine, run(0.01, 6000, Some(3001)));
+    }
+
+    #[test]
+    fn a_late_start_makes_no_fixes_before_it_and_zero_latency_delivers_at_once() {
+        let mut v = values();
+        v.set(V::fix_latency.idx(), 0.0);
+        v.set(V::fix_sigma.idx(), 0.0);
+        let mut m = MotherSubmarine::new();
+        m.initialize(&mut v, 10.0).unwrap();
+        assert_eq!(fix_outputs(&v), (100.0 * 0.2f64.sin(), 50.0 * 0.4f64.sin(), 10.0, 1.0));
+        m.do_step(&mut v, 10.0, 2.5).unwrap();
+        assert_eq!(fix_outputs(&v), (100.0 * 0.24f64.sin(), 50.0 * 0.48f64.sin(), 12.0, 3.0));
+    }
+
+    #[test]
+    fn an_inconsistent_state_is_refused() {
+        let mut w = StateWriter::default();
+        MotherSubmarine { psi: 0.0, fixes: Receiver { next: 2, count: 3, last: None } }.save(&mut w);
+        assert!(MotherSubmarine::new().load(&values(), &mut StateReader::new(&w.bytes)).is_err());
+        let mut w = StateWriter::default();
+        MotherSubmarine::new().save(&mut w);
+        assert!(MotherSubmarine::new().load(&values(), &mut StateReader::new(&w.bytes[..12])).is_err());
     }
 }
