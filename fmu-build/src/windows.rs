@@ -23,9 +23,17 @@ pub fn build_dlls(root: &Path, target_dir: &Path, crates: &[&str]) -> Result<Vec
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut cmd = Command::new(cargo);
     cmd.current_dir(root).args(["build", "--release", "--target", TARGET]);
-    let linker_var = format!("CARGO_TARGET_{}_LINKER", TARGET.to_uppercase().replace('-', "_"));
+    let target_var = TARGET.replace('-', "_");
+    let linker_var = format!("CARGO_TARGET_{}_LINKER", target_var.to_uppercase());
     if std::env::var_os(&linker_var).is_none() {
         cmd.env(&linker_var, LINKER);
+    }
+    // bindgen (fmi-sys, under the FMI 3.0 crates) parses the headers for this target with
+    // libclang, which finds MinGW's C headers but not the compiler's own that they include
+    // (mm_malloc.h from malloc.h): those of MinGW's GCC, searched after everything else.
+    let bindgen_var = format!("BINDGEN_EXTRA_CLANG_ARGS_{target_var}");
+    if std::env::var_os(&bindgen_var).is_none() {
+        cmd.env(&bindgen_var, format!("-idirafter {}", gcc_include_dir()?.display()));
     }
     for name in crates {
         cmd.args(["-p", name]);
@@ -36,6 +44,19 @@ pub fn build_dlls(root: &Path, target_dir: &Path, crates: &[&str]) -> Result<Vec
     }
     let release = target_dir.join(TARGET).join("release");
     Ok(crates.iter().map(|name| release.join(format!("{name}.dll"))).collect())
+}
+
+/// The directory of MinGW GCC's own headers (`x86_64-w64-mingw32-gcc -print-file-name=include`).
+fn gcc_include_dir() -> Result<PathBuf, String> {
+    let out = Command::new(LINKER)
+        .arg("-print-file-name=include")
+        .output()
+        .map_err(|e| format!("cannot run {LINKER}: {e}"))?;
+    let dir = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
+    if !out.status.success() || !dir.join("mm_malloc.h").is_file() {
+        return Err(format!("{LINKER} -print-file-name=include gives no header directory ({})", dir.display()));
+    }
+    Ok(dir)
 }
 
 /// Fails with what to install when the linker or the Rust target is missing (cargo's own errors
