@@ -203,15 +203,7 @@ impl Model for MotherSubmarine {
         "The manoeuvring mother submarine of Xu, Wang, Zhang (2015), eq. (41): position and heading of the target";
     const VERSION: &'static str = "1.0.0";
     const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 300.0, 0.01);
-    const DOCUMENTATION_HTML: &'static str = "<h2>Model</h2>\n\
-<p>The target of the paper's simulation (Xu, Wang, Zhang, Advances in Mechanical Engineering 7(7), 2015, eq. (41)), \
-with offsets and phases added:</p>\n\
-<pre>x_r(t) = x_0 + A_x sin(w_x t + phi_x)\ny_r(t) = y_0 + A_y sin(w_y t + phi_y)\npsi_r(t) = atan2(y_r'(t), x_r'(t))   (continuous)</pre>\n\
-<p>The defaults are the paper's: A_x = 100 m, w_x = 0.02 rad/s, A_y = 50 m, w_y = 0.04 rad/s. The heading is the course \
-angle, unwrapped on internal steps of at most h_max so that it never jumps at &plusmn;pi; where the speed is zero it is held. \
-U and r (true speed and yaw rate) are diagnostic outputs for plots: the controller of the paper works from x, y and psi only.</p>\n\
-<h2>Connecting it</h2>\n<p>Connect x, y, psi to the controller's x_r, y_r, psi_r. The outputs at a communication point are exact \
-(closed form), so any communication step works; a step may be as long as you like.</p>";
+    const DOCUMENTATION_HTML: &'static str = include_str!("mother_submarine.html");
 
     fn variables() -> &'static [Variable] {
         V::ALL
