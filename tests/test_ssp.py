@@ -10,8 +10,8 @@ outputs read after the previous doStep). examples/uuv_loop.py reproduces it call
 master="fmpy-ssp", and the SSP run must equal that to the bit. Against the default master of
 uuv_loop (direct feed-through resolved at each communication point) the difference is what
 Jacobi's one step of delay makes: first order in the step while the two runs stay close, and
-after about 6 s at 10 ms enough to send the vehicle bow first instead of stern first
-(docs/using-ssp.md gives the figures).
+over 300 s at 10 ms enough to make the yaw loop ring and the vehicle go bow first instead of
+stern first, 26 m RMS off the submarine instead of 4.5 m (docs/using-ssp.md gives the figures).
 """
 
 import pathlib
@@ -109,12 +109,12 @@ def test_connections_close_the_loop_and_feed_every_input(ssp, dist_dir):
     assert len(external) == len(system_inputs) == len([c for c in conns if c[0] is None])
     fed = [(c[2], c[3]) for c in conns]
     assert len(fed) == len(set(fed))
-    for m in MODELS:
-        md = read_model_description(str(fmu_file(dist_dir, m)))
-        for v in md.modelVariables:
-            if v.causality == "input":
-                assert (m, v.name) in set(fed), f"{m}.{v.name} is not connected"
-    assert {n for _, n in external} == set(system_inputs) == {"F_x", "F_y", "M_z"}
+    inputs = {(m, v.name) for m in MODELS for v in read_model_description(str(fmu_file(dist_dir, m))).modelVariables
+              if v.causality == "input"}
+    assert set(fed) == inputs
+    free = inputs - {(e, c) for _, _, e, c in LOOP}
+    assert external == free and set(system_inputs) == {n for _, n in free}
+    assert {("UuvPlant", n) for n in ("F_x", "F_y", "M_z")} <= free
     exp = root.find("ssd:DefaultExperiment", NS)
     assert float(exp.get("startTime")) == 0.0 and float(exp.get("stopTime")) == _paper().stop_time
 
@@ -183,6 +183,10 @@ def test_difference_to_the_default_master_is_the_jacobi_delay(dist_dir):
     # goes stern first, the Jacobi ones bow first (+1: velocity along the bow, -1: against it).
     cos = {m: uuv_loop.metrics(r)["mean_cos_heading_velocity_after_20"] for m, r in runs.items()}
     assert cos["feedthrough"] < -0.9 and cos["jacobi"] > 0.9 and cos["fmpy-ssp"] > 0.9, cos
+    # ... because the step of delay makes the fast yaw loop ring: tau_r after 20 s reaches more
+    # than ten times the default master's peak.
+    peak = {m: np.abs(r["tau_r"][r["time"] >= 20.0]).max() for m, r in runs.items()}
+    assert peak["fmpy-ssp"] > 10 * peak["feedthrough"] and peak["jacobi"] > 10 * peak["feedthrough"], peak
     full = _distance(runs["fmpy-ssp"], runs["feedthrough"]).max()
     print(f"fmpy-ssp vs jacobi {zero_start:.3g} m; vs default over 0-5 s: {early[0]:.3g} m at 10 ms, "
-          f"{early[1]:.3g} m at 5 ms; over 300 s: {full:.3g} m; tracking cos {cos}")
+          f"{early[1]:.3g} m at 5 ms; over 300 s: {full:.3g} m; tracking cos {cos}; |tau_r| peak after 20 s {peak}")
