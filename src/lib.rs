@@ -3,12 +3,15 @@
 //! velocity measurement", Advances in Mechanical Engineering 7(7).
 //!
 //! - [`fmi2`]: the generic FMI 2.0 Co-Simulation layer (knows nothing of vehicles);
+//! - `fmi3` (feature `fmi3`): the FMI 3.0 Co-Simulation flavour, the same models through fmi-export;
 //! - [`models`]: the models, plain Rust, testable without FMI;
 //! - [`controller`]: the paper's guidance, backstepping and RBF law, plain Rust (the FMU comes with issue 4);
 //! - [`gnc`]: shared guidance/navigation helpers;
 //! - [`hull`]: the vehicle's Table 1 parameters, shared by the plant and the controller's nominal model.
 
 pub mod fmi2;
+#[cfg(feature = "fmi3")]
+pub mod fmi3;
 pub mod controller;
 pub mod gnc;
 pub mod hull;

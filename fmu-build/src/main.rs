@@ -3,11 +3,13 @@
 //! declarations; keeps modelDescription/<Model>.xml.
 //!
 //! Usage: `cargo run --release -p fmu-build -- [COMMAND] [--out DIR]`
-//! - no command: build and package every FMU into dist/ (or DIR), then dist/UuvTracking.ssp;
+//! - no command: build and package every FMU into dist/ (or DIR), the FMI 3.0 ones into
+//!   dist/fmi3/ (`fmi3.rs`), then dist/UuvTracking.ssp;
 //! - `descriptions`: write modelDescription/<Model>.xml (commit them: a test fails when the
 //!   checked-in files differ from what the code generates);
 //! - `check`: compare modelDescription/*.xml with what the code generates (exit 1 on a difference).
 
+mod fmi3;
 mod windows;
 mod ssp;
 mod zip;
@@ -30,6 +32,7 @@ fn check_descriptions(root: &Path) -> Result<(), String> {
             stale.push(path.display().to_string());
         }
     }
+    stale.extend(fmi3::stale_descriptions(root));
     if stale.is_empty() {
         Ok(())
     } else {
@@ -44,7 +47,7 @@ fn write_descriptions(root: &Path) -> Result<(), String> {
         let path = dir.join(format!("{}.xml", fmu.name));
         std::fs::write(&path, (fmu.model_description)()).map_err(|e| format!("{}: {e}", path.display()))?;
     }
-    Ok(())
+    fmi3::write_descriptions(root)
 }
 
 fn build(root: &Path) -> Result<PathBuf, String> {
@@ -99,6 +102,9 @@ fn run() -> Result<(), String> {
     let dlls = windows::build_dlls(&root, &target_dir(&root), &crates)?;
     for (fmu, dll) in FMUS.iter().zip(&dlls) {
         let path = package(&out, &release, dll, fmu)?;
+        println!("{}", path.display());
+    }
+    for path in fmi3::build_and_package(&root, &release, &out)? {
         println!("{}", path.display());
     }
     // The SSP packs the FMUs just written, so it comes after them.

@@ -25,7 +25,7 @@ use super::state::{self, Call, State};
 use super::types::*;
 use super::variable::VarType;
 
-fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
         (*s).to_string()
     } else if let Some(s) = payload.downcast_ref::<String>() {
@@ -45,7 +45,7 @@ thread_local! {
 /// printed as the default hook would print them. The hook belongs to this library's own copy of
 /// std; it is a plain function, so installing it allocates nothing that an unloaded library
 /// would leave behind.
-fn silence_panics() {
+pub(crate) fn silence_panics() {
     fn hook(info: &std::panic::PanicHookInfo<'_>) {
         if !IN_FMI_CALL.with(|c| c.get()) {
             let thread = std::thread::current();
@@ -57,7 +57,7 @@ fn silence_panics() {
 }
 
 /// `catch_unwind`, with the panic hook told that a panic here is caught and logged.
-fn guarded<R>(f: impl FnOnce() -> R) -> std::thread::Result<R> {
+pub(crate) fn guarded<R>(f: impl FnOnce() -> R) -> std::thread::Result<R> {
     let outer = IN_FMI_CALL.with(|c| c.replace(true));
     let result = catch_unwind(AssertUnwindSafe(f));
     IN_FMI_CALL.with(|c| c.set(outer));

@@ -1,0 +1,74 @@
+//! The FMI 3.0 flavour: builds the `fmi3_*` cdylibs (uuv-fmi with feature `fmi3`, in a cargo
+//! run of their own so the FMI 2.0 binaries keep their feature set) and packages
+//! dist/fmi3/<Model>.fmu; keeps modelDescription/fmi3/<Model>.xml.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use uuv_fmi::fmi3::{Fmi3Fmu, FMUS};
+
+fn description_path(root: &Path, fmu: &Fmi3Fmu) -> PathBuf {
+    root.join("modelDescription").join("fmi3").join(format!("{}.xml", fmu.name))
+}
+
+/// The stale checked-in descriptions, as paths.
+pub fn stale_descriptions(root: &Path) -> Vec<String> {
+    FMUS.iter()
+        .map(|fmu| description_path(root, fmu))
+        .zip(FMUS)
+        .filter(|(path, fmu)| std::fs::read_to_string(path).unwrap_or_default() != (fmu.model_description)())
+        .map(|(path, _)| path.display().to_string())
+        .collect()
+}
+
+pub fn write_descriptions(root: &Path) -> Result<(), String> {
+    for fmu in FMUS {
+        let path = description_path(root, fmu);
+        let dir = path.parent().expect("a file in modelDescription/fmi3");
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        std::fs::write(&path, (fmu.model_description)()).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// Builds the FMI 3.0 cdylibs for the host; returns each one's path, in the order of [`FMUS`].
+pub fn build(root: &Path, release: &Path) -> Result<Vec<PathBuf>, String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut cmd = Command::new(cargo);
+    cmd.current_dir(root).args(["build", "--release"]);
+    for fmu in FMUS {
+        cmd.args(["-p", fmu.crate_name]);
+    }
+    let status = cmd.status().map_err(|e| format!("cannot run cargo: {e}"))?;
+    if !status.success() {
+        return Err("cargo build of the FMI 3.0 binaries failed".into());
+    }
+    Ok(FMUS.iter().map(|fmu| release.join(format!("lib{}.so", fmu.crate_name))).collect())
+}
+
+/// Packages `out/fmi3/<Model>.fmu` with one binary per (FMI 3.0 platform tuple, bytes), e.g.
+/// `("x86_64-linux", so)`, as `binaries/<tuple>/<Model>.<so|dll>`.
+pub fn package(out: &Path, fmu: &Fmi3Fmu, binaries: &[(&str, Vec<u8>)]) -> Result<PathBuf, String> {
+    let mut files = vec![("modelDescription.xml".to_string(), (fmu.model_description)().into_bytes())];
+    for (platform, bytes) in binaries {
+        let ext = if platform.ends_with("-windows") { "dll" } else { "so" };
+        files.push((format!("binaries/{platform}/{}.{ext}", fmu.name), bytes.clone()));
+    }
+    files.push(("documentation/index.html".to_string(), (fmu.documentation)().into_bytes()));
+    let dir = out.join("fmi3");
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let path = dir.join(format!("{}.fmu", fmu.name));
+    std::fs::write(&path, crate::zip::write(&files)).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(path)
+}
+
+/// Builds and packages every FMI 3.0 FMU into `out/fmi3/`; returns the paths written.
+pub fn build_and_package(root: &Path, release: &Path, out: &Path) -> Result<Vec<PathBuf>, String> {
+    let libs = build(root, release)?;
+    let mut written = Vec::new();
+    for (fmu, lib) in FMUS.iter().zip(&libs) {
+        let so = std::fs::read(lib).map_err(|e| format!("{}: {e}", lib.display()))?;
+        written.push(package(out, fmu, &[("x86_64-linux", so)])?);
+    }
+    Ok(written)
+}
