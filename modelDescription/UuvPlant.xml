@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="UuvPlant" guid="{0f6ee274-30a4-206e-3b3a-8bae06ec3bc9}" description="The underactuated UUV of Xu, Wang, Zhang (2015), eq. (1)-(2), horizontal plane, with the disturbance of eq. (42)-(43): surge force and yaw moment in, position, heading and velocities out" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="UuvPlant" guid="{7ddb6a62-12b0-57d6-6ec1-2755c0660a48}" description="The underactuated UUV of Xu, Wang, Zhang (2015), eq. (1)-(2), horizontal plane, with the disturbance of eq. (42)-(43): surge force and yaw moment in, position, heading and velocities out" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="UuvPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="kg">
@@ -40,6 +40,9 @@
     </Unit>
     <Unit name="N.m">
       <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="1/m">
+      <BaseUnit m="-1"/>
     </Unit>
   </UnitDefinitions>
   <LogCategories>
@@ -155,6 +158,12 @@
     </ScalarVariable>
     <ScalarVariable name="tau_d3" valueReference="34" description="Yaw disturbance tau_d3 = M_z (f_c has no moment), with the input of the step just completed" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="k_CA" valueReference="35" description="Share of the added mass in the Coriolis matrix, C(nu) = C_RB(nu) + k_CA C_A(nu): 1 = eq. (1) of the paper; 0 = MSS remus100.m (no Munk moment)" causality="parameter" variability="fixed" initial="exact">
+      <Real start="1.0" unit="1" min="0.0" max="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Y_taur" valueReference="36" description="Sway force per unit yaw moment, tau = [tau_u, Y_taur tau_r, tau_r]: 0 = a pure moment (the paper); a rudder at x_rudder gives 1/x_rudder (REMUS 100: -1.25)" causality="parameter" variability="fixed" initial="exact">
+      <Real start="0.0" unit="1/m"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

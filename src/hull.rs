@@ -1,6 +1,10 @@
 //! The vehicle's hydrodynamic parameters (Table 1 of the paper), shared by the plant model
 //! (the "actual" vehicle) and the controller (its "nominal model" m_ii^0, d_ii^0, eq. (33)).
 //! One struct, so that the two can only differ by the values a scenario gives them.
+//!
+//! A second vehicle, [`Hydrodynamics::REMUS_100`], is the horizontal plane of Fossen's REMUS 100
+//! model (MSS toolbox, `VESSELS/remus100.m`), for the plant only: the controller's nominal model
+//! stays at Table 1 (docs/uuv-plant.md, "A second hull").
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -20,6 +24,10 @@ pub struct Hydrodynamics {
     pub y_vv: f64,
     pub n_r: f64,
     pub n_rr: f64,
+    /// The share k_CA of the added mass in the Coriolis matrix, C(nu) = C_RB(nu) + k_CA C_A(nu):
+    /// 1 in eq. (1) of the paper (C built from m11, m22) and in every nominal model; 0 in MSS
+    /// `remus100.m`, which zeroes C_A's horizontal-plane terms (among them the Munk moment).
+    pub k_ca: f64,
 }
 
 impl Hydrodynamics {
@@ -27,7 +35,7 @@ impl Hydrodynamics {
     /// Y_v, Y_v|v|, N_r, N_r|r| (the order in which the FMUs declare them).
     pub fn from_table_order(p: [f64; 11]) -> Self {
         let [m, i_z, x_udot, y_vdot, n_rdot, x_u, x_uu, y_v, y_vv, n_r, n_rr] = p;
-        Hydrodynamics { m, i_z, x_udot, y_vdot, n_rdot, x_u, x_uu, y_v, y_vv, n_r, n_rr }
+        Hydrodynamics { m, i_z, x_udot, y_vdot, n_rdot, x_u, x_uu, y_v, y_vv, n_r, n_rr, k_ca: 1.0 }
     }
 
     /// Table 1 as this project reads it (see docs/uuv-plant.md for the added-mass signs).
@@ -43,6 +51,40 @@ impl Hydrodynamics {
         y_vv: 200.0,
         n_r: 50.0,
         n_rr: 100.0,
+        k_ca: 1.0,
+    };
+
+    /// The horizontal plane (surge, sway, yaw) of Fossen's REMUS 100 model: MSS toolbox
+    /// `VESSELS/remus100.m` (revision 2024-02-13, github.com/cybergalactic/MSS commit 099b513),
+    /// Fossen, Handbook of Marine Craft Hydrodynamics and Motion Control, 2nd ed., Wiley 2021,
+    /// Section 8.4.2. The file states the figures (L = 1.6 m, D = 0.19 m, C_d = 0.42, time
+    /// constants T1 = T2 = 20 s, T6 = 1 s); its helpers turn them into coefficients: the mass and
+    /// inertia of a prolate spheroid (`spheroid.m`), Lamb's k-factors for the added mass
+    /// (`imlay61.m`, commit aef1e73, eccentricity e = sqrt(1 - (b/a)^2)), D = M / T (`Dmtrx.m`),
+    /// surge drag 1/2 rho C_d pi (D/2)^2 (`forceLiftDrag.m`
+    /// at zero angle of attack) and cross-flow drag by 20 strips (`crossFlowDrag.m`, Hoerner's
+    /// C_d,2D = 1.198 for a circular section). `remus100_figures_give_these_coefficients` below
+    /// recomputes every value from those figures.
+    ///
+    /// What eq. (1)'s structure cannot hold is dropped or set as documented in docs/uuv-plant.md:
+    /// MSS fades the linear surge and sway damping with exp(-3 U), so that at the paper's speeds
+    /// (1-2.8 m/s) it is below 5 % of its low-speed value (1.62 kg/s, 2.97 kg/s): taken as 0; the
+    /// cross-flow drag's mixed v-r terms and the v^2 part of the surge drag are dropped; the
+    /// horizontal-plane C_A is zero as in MSS (k_CA = 0). The rudder's sway force is the plant's
+    /// `Y_taur` parameter, not a hull coefficient.
+    pub const REMUS_100: Hydrodynamics = Hydrodynamics {
+        m: 31.00,
+        i_z: 4.024,
+        x_udot: -0.8389,
+        y_vdot: -29.44,
+        n_rdot: -3.426,
+        x_u: 0.0,
+        x_uu: 6.109,
+        y_v: 0.0,
+        y_vv: 196.1,
+        n_r: 7.450,
+        n_rr: 28.93,
+        k_ca: 0.0,
     };
 
     /// Every mass, inertia, added mass and damping coefficient times `k` (the paper's actual
@@ -60,6 +102,7 @@ impl Hydrodynamics {
             y_vv: k * self.y_vv,
             n_r: k * self.n_r,
             n_rr: k * self.n_rr,
+            k_ca: self.k_ca,
         }
     }
 
@@ -73,11 +116,17 @@ impl Hydrodynamics {
         Matrix3::from_diagonal(&self.m_diag())
     }
 
-    /// C(nu), skew-symmetric, so that nu^T C(nu) nu = 0.
+    /// The masses in C(nu): m - k_CA X_udot and m - k_CA Y_vdot (m11 and m22 when k_CA = 1).
+    pub fn coriolis_masses(&self) -> (f64, f64) {
+        (self.m - self.k_ca * self.x_udot, self.m - self.k_ca * self.y_vdot)
+    }
+
+    /// C(nu) = C_RB(nu) + k_CA C_A(nu), eq. (1) when k_CA = 1; skew-symmetric, so that
+    /// nu^T C(nu) nu = 0.
     pub fn c_matrix(&self, nu: &Vector3<f64>) -> Matrix3<f64> {
-        let m = self.m_diag();
+        let (m1, m2) = self.coriolis_masses();
         let (u, v) = (nu[0], nu[1]);
-        Matrix3::new(0.0, 0.0, -m[1] * v, 0.0, 0.0, m[0] * u, m[1] * v, -m[0] * u, 0.0)
+        Matrix3::new(0.0, 0.0, -m2 * v, 0.0, 0.0, m1 * u, m2 * v, -m1 * u, 0.0)
     }
 
     /// D(nu) = diag(d11(u), d22(v), d33(r)).
@@ -130,10 +179,10 @@ impl Hydrodynamics {
     /// Sway is unactuated, so this needs no control input: it is what alpha_vd' is built from.
     pub fn sway_acceleration(&self, nu: &Vector3<f64>) -> f64 {
         let (u, v, r) = (nu[0], nu[1], nu[2]);
-        (-self.m11() * u * r - self.d22(v) * v) / self.m22()
+        (-self.coriolis_masses().0 * u * r - self.d22(v) * v) / self.m22()
     }
 
-    /// All masses positive and all damping coefficients non-negative.
+    /// All masses positive, all damping coefficients non-negative, k_CA in [0, 1].
     pub fn is_valid(&self) -> bool {
         let all = [
             self.m,
@@ -149,6 +198,7 @@ impl Hydrodynamics {
             self.n_rr,
         ];
         all.iter().all(|p| p.is_finite())
+            && (0.0..=1.0).contains(&self.k_ca)
             && self.m11() > 0.0
             && self.m22() > 0.0
             && self.m33() > 0.0
@@ -177,6 +227,76 @@ mod tests {
         let nu = Vector3::new(1.5, -0.2, 0.3);
         let want = (-215.0 * 1.5 * 0.3 - (100.0 + 200.0 * 0.2) * -0.2) / 265.0;
         assert!((p.sway_acceleration(&nu) - want).abs() < 1e-15);
+    }
+
+    /// MSS `remus100.m` and its helpers, written out: every coefficient of REMUS_100 from the
+    /// figures the file states (to the four significant digits the constant keeps).
+    #[test]
+    fn remus100_figures_give_these_coefficients() {
+        let (l, d, c_d, t1, t2, t6) = (1.6f64, 0.19f64, 0.42, 20.0, 20.0, 1.0);
+        let (a, b) = (l / 2.0, d / 2.0);
+        // spheroid.m (rho = 1025): rigid-body mass and inertia of a prolate spheroid.
+        let m = 4.0 / 3.0 * std::f64::consts::PI * 1025.0 * a * b * b;
+        let i_z = 0.2 * m * (a * a + b * b);
+        // imlay61.m (rho = 1026): Lamb's k-factors.
+        let m_a = 4.0 / 3.0 * std::f64::consts::PI * 1026.0 * a * b * b;
+        let i_a = 0.2 * m_a * (a * a + b * b);
+        let e = (1.0 - (b / a).powi(2)).sqrt();
+        let log = ((1.0 + e) / (1.0 - e)).ln();
+        let alpha_0 = 2.0 * (1.0 - e * e) / e.powi(3) * (0.5 * log - e);
+        let beta_0 = 1.0 / (e * e) - (1.0 - e * e) / (2.0 * e.powi(3)) * log;
+        let k1 = alpha_0 / (2.0 - alpha_0);
+        let k2 = beta_0 / (2.0 - beta_0);
+        let k_prime = e.powi(4) * (beta_0 - alpha_0) / ((2.0 - e * e) * (2.0 * e * e - (2.0 - e * e) * (beta_0 - alpha_0)));
+        let (x_udot, y_vdot, n_rdot) = (-m_a * k1, -m_a * k2, -k_prime * i_a);
+        // Dmtrx.m: D = M / T; remus100.m fades D11 and D22 with exp(-3 U_r), not D66.
+        let n_r = (i_z - n_rdot) / t6;
+        let low_speed = [(m - x_udot) / t1, (m - y_vdot) / t2];
+        // forceLiftDrag.m at alpha = 0: 1/2 rho U^2 S CD_0 with CD_0 S = C_d pi b^2.
+        let x_uu = 0.5 * 1026.0 * c_d * std::f64::consts::PI * b * b;
+        // crossFlowDrag.m: 21 strips x = -L/2, -L/2 + L/20, ..., L/2 of width L/20, Hoerner's
+        // C_d,2D at B/(2T) = 0.5, interpolated between (0.493252, 1.21082) and (0.558473, 1.08356).
+        let cd_2d = 1.21082 + (0.5 - 0.493252) / (0.558473 - 0.493252) * (1.08356 - 1.21082);
+        let dx = l / 20.0;
+        let strips = (0..=20).map(|i| -l / 2.0 + i as f64 * dx);
+        let y_vv = 0.5 * 1026.0 * d * cd_2d * 21.0 * dx;
+        let n_rr = 0.5 * 1026.0 * d * cd_2d * strips.map(|x| x * x * x.abs()).sum::<f64>() * dx;
+        let p = Hydrodynamics::REMUS_100;
+        let pairs = [
+            ("m", p.m, m),
+            ("I_z", p.i_z, i_z),
+            ("X_udot", p.x_udot, x_udot),
+            ("Y_vdot", p.y_vdot, y_vdot),
+            ("N_rdot", p.n_rdot, n_rdot),
+            ("X_uu", p.x_uu, x_uu),
+            ("Y_vv", p.y_vv, y_vv),
+            ("N_r", p.n_r, n_r),
+            ("N_rr", p.n_rr, n_rr),
+        ];
+        for (name, got, want) in pairs {
+            println!("{name}: {want:.6}");
+            assert!((got - want).abs() <= 5e-4 * want.abs(), "{name}: {got} vs {want}");
+        }
+        println!("low-speed X_u, Y_v: {:.4} {:.4}; at 1 m/s {:.4} {:.4}", low_speed[0], low_speed[1], low_speed[0] * (-3.0f64).exp(), low_speed[1] * (-3.0f64).exp());
+        assert!(low_speed.iter().all(|d| d * (-3.0f64).exp() < 0.05 * d));
+        assert_eq!((p.x_u, p.y_v, p.k_ca), (0.0, 0.0, 0.0));
+        assert!(p.is_valid());
+    }
+
+    #[test]
+    fn k_ca_of_one_is_eq_1_to_the_bit_and_zero_leaves_the_rigid_body() {
+        let p = Hydrodynamics::TABLE_1;
+        let nu = Vector3::new(1.3, -0.4, 0.2);
+        let (m11, m22) = (p.m11(), p.m22());
+        let (u, v) = (nu[0], nu[1]);
+        let eq_1 = Matrix3::new(0.0, 0.0, -m22 * v, 0.0, 0.0, m11 * u, m22 * v, -m11 * u, 0.0);
+        assert_eq!(p.c_matrix(&nu), eq_1);
+        let rigid = Hydrodynamics { k_ca: 0.0, ..p }.c_matrix(&nu);
+        assert_eq!(rigid, Matrix3::new(0.0, 0.0, -185.0 * v, 0.0, 0.0, 185.0 * u, 185.0 * v, -185.0 * u, 0.0));
+        // No Munk moment: the yaw row of C_RB nu is m v u - m u v = 0.
+        assert_eq!((rigid * nu)[2], 0.0);
+        assert!(!Hydrodynamics { k_ca: 1.5, ..p }.is_valid());
+        assert_eq!(Hydrodynamics::from_table_order([185.0, 50.0, -30.0, -80.0, -30.0, 70.0, 100.0, 100.0, 200.0, 50.0, 100.0]), p);
     }
 
     #[test]

@@ -6,7 +6,9 @@ solve_ivp on its own.
 """
 
 import math
+import pathlib
 import shutil
+import sys
 
 import numpy as np
 import pytest
@@ -16,6 +18,9 @@ from fmpy.fmi2 import FMU2Slave, fmi2Discard, fmi2Error, fmi2LastSuccessfulTime
 from scipy.integrate import solve_ivp
 
 from conftest import fmu_file
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent / "examples"))
+import uuv_loop  # noqa: E402
 
 # Table 1 with the added masses in the SNAME convention (see docs/uuv-plant.md).
 TABLE_1 = dict(m=185.0, I_z=50.0, X_udot=-30.0, Y_vdot=-80.0, N_rdot=-30.0,
@@ -42,9 +47,12 @@ def tau_d(t, psi, fc_gain, f_earth):
     return np.array([c * fx + s * fy, -s * fx + c * fy, mz])
 
 
-def reference_rhs(scale, tau_u, tau_r, fc_gain, f_earth):
-    p = {k: scale * v for k, v in TABLE_1.items()}
+def reference_rhs(scale, tau_u, tau_r, fc_gain, f_earth, hull=TABLE_1, k_CA=1.0, Y_taur=0.0):
+    """Eq. (2), with C(nu) = C_RB(nu) + k_CA C_A(nu) (the paper: k_CA = 1, so the Coriolis
+    masses are m11, m22) and a sway force Y_taur tau_r beside the yaw moment (the paper: 0)."""
+    p = {k: scale * v for k, v in hull.items()}
     m11, m22, m33 = p["m"] - p["X_udot"], p["m"] - p["Y_vdot"], p["I_z"] - p["N_rdot"]
+    c11, c22 = p["m"] - k_CA * p["X_udot"], p["m"] - k_CA * p["Y_vdot"]
 
     def rhs(t, s):
         x, y, psi, u, v, r = s
@@ -56,9 +64,9 @@ def reference_rhs(scale, tau_u, tau_r, fc_gain, f_earth):
             math.cos(psi) * u - math.sin(psi) * v,
             math.sin(psi) * u + math.cos(psi) * v,
             r,
-            m22 / m11 * v * r - d11 / m11 * u + tau_u / m11 + td1 / m11,
-            -m11 / m22 * u * r - d22 / m22 * v + td2 / m22,
-            (m11 - m22) / m33 * u * v - d33 / m33 * r + tau_r / m33 + td3 / m33,
+            c22 / m11 * v * r - d11 / m11 * u + tau_u / m11 + td1 / m11,
+            -c11 / m22 * u * r - d22 / m22 * v + Y_taur * tau_r / m22 + td2 / m22,
+            (c11 - c22) / m33 * u * v - d33 / m33 * r + tau_r / m33 + td3 / m33,
         ]
 
     return rhs
@@ -247,3 +255,109 @@ def test_a_blow_up_is_a_discard_with_finite_outputs_and_can_be_rolled_back(fmu):
     assert np.all(np.isfinite(plant.get(STATE))) and plant.get(["u"])[0] > 0.1
     plant.fmu.freeFMUstate(before)
     plant.close()
+
+
+# ---------------------------------------------------------------------------------------------
+# The second hull: Fossen's REMUS 100 (MSS remus100.m), as the scenario "remus100" sets it
+
+
+def remus100_plant():
+    """The plant overrides of examples/scenarios.json's remus100: hull, k_CA, Y_taur, the rest."""
+    plant = dict(uuv_loop.load_scenarios()["remus100"].plant)
+    hull = {k: plant.pop(k) for k in TABLE_1}
+    return hull, plant
+
+
+def test_remus100_scenario_is_fossens_hull_and_the_paper_start():
+    hull, rest = remus100_plant()
+    # Recomputed from remus100.m's figures in src/hull.rs (remus100_figures_give_these_coefficients).
+    assert hull == dict(m=31.0, I_z=4.024, X_udot=-0.8389, Y_vdot=-29.44, N_rdot=-3.426,
+                        X_u=0.0, X_uu=6.109, Y_v=0.0, Y_vv=196.1, N_r=7.45, N_rr=28.93)
+    assert (rest["k_CA"], rest["Y_taur"], rest["scale"], rest["fc_on"]) == (0.0, -1.25, 1.0, True)
+    assert [rest[n + "0"] for n in STATE] == PAPER_START
+    # The disturbance is scaled by the surge-mass ratio (docs/uuv-plant.md).
+    m11 = hull["m"] - hull["X_udot"]
+    assert rest["fc_gain"] == pytest.approx(m11 / 215.0, abs=0.005)
+
+
+def test_paper_defaults_of_the_new_parameters(fmu):
+    md = read_model_description(fmu[0])
+    start = {v.name: float(v.start) for v in md.modelVariables if v.type == "Real" and v.start is not None}
+    assert (start["k_CA"], start["Y_taur"]) == (1.0, 0.0)
+    # Setting them to their defaults changes nothing, to the bit.
+    runs = []
+    for extra in ({}, dict(k_CA=1.0, Y_taur=0.0)):
+        plant = Plant(*fmu, name=f"defaults{len(runs)}", scale=1.1, **extra)
+        for k in range(300):
+            plant.set(**manoeuvre(k * 0.1))
+            plant.step(0.1)
+        runs.append(plant.get(STATE + TAU_D))
+        plant.close()
+    assert np.array_equal(runs[0], runs[1])
+
+
+def remus_manoeuvre(t):
+    """Inputs sized for a 31 kg vehicle: 10-30 N of thrust, +-2 N.m of yaw moment."""
+    return dict(tau_u=20.0 + 10.0 * math.sin(0.1 * t), tau_r=2.0 * math.sin(0.2 * t),
+                F_x=0.5 * math.cos(0.3 * t), F_y=-0.3, M_z=0.1 * math.sin(0.05 * t))
+
+
+def test_remus100_matches_solve_ivp_through_a_manoeuvre(fmu):
+    hull, rest = remus100_plant()
+    h, n = 0.1, 1000
+    plant = Plant(*fmu, name="remus", **hull, **rest)
+    s = np.array(PAPER_START)
+    worst = dict.fromkeys(STATE + TAU_D, 0.0)
+    psi_range = [0.0, 0.0]
+    for k in range(n):
+        t = k * h
+        inputs = remus_manoeuvre(t)
+        plant.set(**inputs)
+        plant.step(h)
+        f_earth = [inputs["F_x"], inputs["F_y"], inputs["M_z"]]
+        rhs = reference_rhs(1.0, inputs["tau_u"], inputs["tau_r"], rest["fc_gain"], f_earth,
+                            hull=hull, k_CA=rest["k_CA"], Y_taur=rest["Y_taur"])
+        sol = solve_ivp(rhs, (t, t + h), s, method="DOP853", rtol=1e-10, atol=1e-12)
+        assert sol.success, sol.message
+        s = sol.y[:, -1]
+        got = plant.get(STATE + TAU_D)
+        want = np.concatenate([s, tau_d(t + h, s[2], rest["fc_gain"], f_earth)])
+        for name, g, w in zip(STATE + TAU_D, got, want):
+            worst[name] = max(worst[name], abs(g - w))
+        psi_range = [min(psi_range[0], s[2]), max(psi_range[1], s[2])]
+    plant.close()
+    print("REMUS 100, max |FMU - solve_ivp| over 100 s:", {k: f"{v:.1e}" for k, v in worst.items()})
+    assert max(worst.values()) < 1e-6
+    # It manoeuvres: the heading swings over more than a radian, the vehicle covers ground.
+    assert psi_range[1] - psi_range[0] > 1.0 and math.hypot(s[0] - 20.0, s[1]) > 50.0
+
+
+def test_remus100_terminal_speed_and_steady_turn(fmu):
+    hull, rest = remus100_plant()
+    # From rest in sway and yaw: with no linear damping (X_u = Y_v = 0) a sway speed would decay
+    # only as 1/t under the quadratic drag alone.
+    rest = dict(rest, fc_on=False, v0=0.0, r0=0.0)
+    # 38.2 N is the quadratic drag at 2.5 m/s, REMUS 100's top speed (X_u = 0).
+    plant = Plant(*fmu, name="remus_straight", **hull, **rest)
+    plant.set(tau_u=hull["X_uu"] * 2.5**2)
+    for _ in range(400):
+        plant.step(1.0)
+    u, v, r = plant.get(["u", "v", "r"])
+    plant.close()
+    assert abs(u - 2.5) < 1e-6 and abs(v) < 1e-6 and abs(r) < 1e-6
+    # A steady turn: no Munk moment (k_CA = 0), so yaw alone sets the rate,
+    # N_rr r^2 + N_r r = tau_r; sway and surge then balance with the rudder's side force.
+    tau_u, tau_r = 20.0, 2.0
+    plant = Plant(*fmu, name="remus_turn", **hull, **rest)
+    plant.set(tau_u=tau_u, tau_r=tau_r)
+    for _ in range(300):
+        plant.step(1.0)
+    u, v, r = plant.get(["u", "v", "r"])
+    plant.close()
+    n_r, n_rr = hull["N_r"], hull["N_rr"]
+    assert r == pytest.approx((-n_r + math.sqrt(n_r**2 + 4 * n_rr * tau_r)) / (2 * n_rr), abs=1e-9)
+    m = hull["m"]
+    assert -m * u * r - hull["Y_vv"] * abs(v) * v + rest["Y_taur"] * tau_r == pytest.approx(0.0, abs=1e-8)
+    assert m * v * r - hull["X_uu"] * abs(u) * u + tau_u == pytest.approx(0.0, abs=1e-8)
+    print(f"REMUS 100 steady turn: u {u:.4f} m/s, v {v:.4f} m/s, r {r:.4f} rad/s, radius {math.hypot(u, v) / r:.2f} m")
+    assert 5.0 < math.hypot(u, v) / r < 20.0

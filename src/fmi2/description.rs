@@ -58,6 +58,7 @@ fn base_unit(unit: &str) -> BaseUnit {
         "N" => (1, 1, -2, 0),
         "N.m" => (1, 2, -2, 0),
         "1" => (0, 0, 0, 0),
+        "1/m" => (0, -1, 0, 0),
         other => panic!("unit '{other}' has no entry in fmi2::description::base_unit"),
     };
     let nz = |e: i32| (e != 0).then_some(e);

@@ -60,6 +60,10 @@ variables! {
             .output().unit("N").initial_depends_on(TAU_D12_KNOWNS),
         tau_d3 = Variable::real("Yaw disturbance tau_d3 = M_z (f_c has no moment), with the input of the step just completed")
             .output().unit("N.m").initial_depends_on(&[V::M_z.vr()]),
+        k_CA = Variable::real("Share of the added mass in the Coriolis matrix, C(nu) = C_RB(nu) + k_CA C_A(nu): 1 = eq. (1) of the paper; 0 = MSS remus100.m (no Munk moment)")
+            .parameter(TABLE_1.k_ca).unit("1").min(0.0).max(1.0),
+        Y_taur = Variable::real("Sway force per unit yaw moment, tau = [tau_u, Y_taur tau_r, tau_r]: 0 = a pure moment (the paper); a rudder at x_rudder gives 1/x_rudder (REMUS 100: -1.25)")
+            .parameter(0.0).unit("1/m"),
     }
 }
 
@@ -79,14 +83,15 @@ const NU_MAX: f64 = 1e3;
 const TABLE_1_VARS: [V; 11] = [V::m, V::I_z, V::X_udot, V::Y_vdot, V::N_rdot, V::X_u, V::X_uu, V::Y_v, V::Y_vv, V::N_r, V::N_rr];
 
 fn hydrodynamics(values: &Values) -> Hydrodynamics {
-    Hydrodynamics::from_table_order(TABLE_1_VARS.map(|var| values.get(var.idx()))).scaled(values.get(V::scale.idx()))
+    let table_order = Hydrodynamics::from_table_order(TABLE_1_VARS.map(|var| values.get(var.idx())));
+    Hydrodynamics { k_ca: values.get(V::k_CA.idx()), ..table_order }.scaled(values.get(V::scale.idx()))
 }
 
 /// The inputs held over a communication step.
 fn forcing(values: &Values) -> Forcing {
     let g = |var: V| values.get(var.idx());
     Forcing {
-        tau: Vector3::new(g(V::tau_u), 0.0, g(V::tau_r)),
+        tau: Vector3::new(g(V::tau_u), g(V::Y_taur) * g(V::tau_r), g(V::tau_r)),
         fc_gain: if values.get_bool(V::fc_on.idx()) { g(V::fc_gain) } else { 0.0 },
         f_earth: Vector3::new(g(V::F_x), g(V::F_y), g(V::M_z)),
     }

@@ -26,7 +26,8 @@ impl State {
 }
 
 /// Eq. (1)-(2): eta' = J(psi) nu, M nu' = tau + tau_d - C(nu) nu - D(nu) nu (g(eta) = 0).
-/// `tau` = [tau_u, 0, tau_r] (no sway actuator) and `tau_d` are in the body frame.
+/// `tau` and `tau_d` are in the body frame; `tau` = [tau_u, 0, tau_r] in the paper (no sway
+/// actuator), [tau_u, Y_taur tau_r, tau_r] for a rudder, whose moment comes with a sway force.
 pub fn xdot(p: &Hydrodynamics, x: &State, tau: &Vector3<f64>, tau_d: &Vector3<f64>) -> State {
     let nu = &x.nu;
     let forces = tau + tau_d - p.c_matrix(nu) * nu - p.d_matrix(nu) * nu;
@@ -194,6 +195,69 @@ mod tests {
         let td = f.tau_d(12.0, PI / 2.0);
         assert!((td - Vector3::new(fc[1], -fc[0], 3.0)).norm() < 1e-13);
         assert_eq!(current_fc(0.0), Vector3::new(10.0, 5.2, 0.0));
+    }
+
+    const REMUS: Hydrodynamics = Hydrodynamics::REMUS_100;
+
+    fn run_hull(p: &Hydrodynamics, f: &Forcing, mut x: State, t_end: f64, dt: f64) -> State {
+        for i in 0..(t_end / dt).round() as usize {
+            x = rk4_step(p, f, i as f64 * dt, &x, dt);
+        }
+        x
+    }
+
+    #[test]
+    fn remus100_reaches_its_terminal_speed_where_quadratic_drag_balances_the_thrust() {
+        // X_u = 0: tau_u = X_u|u| u^2, so 2.5 m/s (the vehicle's top speed) takes 38.2 N.
+        let tau_u = REMUS.x_uu * 2.5 * 2.5;
+        let x = run_hull(&REMUS, &body_only(tau_u, 0.0), at_rest(), 400.0, 0.01);
+        assert!((x.nu[0] - 2.5).abs() < 1e-6, "u = {}", x.nu[0]);
+        assert_eq!((x.nu[1], x.nu[2]), (0.0, 0.0));
+    }
+
+    #[test]
+    fn remus100_turns_at_the_rate_where_yaw_damping_balances_the_moment() {
+        // k_CA = 0 leaves no Munk moment: the yaw equation is m33 r' = tau_r - (N_r + N_rr |r|) r
+        // whatever u and v, so the steady rate solves N_rr r^2 + N_r r = tau_r.
+        let (tau_u, tau_r) = (20.0, 2.0);
+        let r_inf = (-REMUS.n_r + (REMUS.n_r * REMUS.n_r + 4.0 * REMUS.n_rr * tau_r).sqrt()) / (2.0 * REMUS.n_rr);
+        let rudder = Forcing { tau: Vector3::new(tau_u, -1.25 * tau_r, tau_r), fc_gain: 0.0, f_earth: Vector3::zeros() };
+        let x0 = State { eta: Vector3::zeros(), nu: Vector3::new(1.5, 0.0, 0.0) };
+        let x = run_hull(&REMUS, &rudder, x0, 120.0, 0.01);
+        assert!((x.nu[2] - r_inf).abs() < 1e-9, "r = {} vs {r_inf}", x.nu[2]);
+        // Steady sway: 0 = -m u r - Y_v|v| |v| v + Y_taur tau_r (C_RB only, Y_v = 0), and surge:
+        // 0 = m v r - X_u|u| |u| u + tau_u.
+        let (u, v, r) = (x.nu[0], x.nu[1], x.nu[2]);
+        assert!((-REMUS.m * u * r - REMUS.y_vv * v.abs() * v - 1.25 * tau_r).abs() < 1e-8);
+        assert!((REMUS.m * v * r - REMUS.x_uu * u.abs() * u + tau_u).abs() < 1e-8);
+        // The turn is to starboard; both the centripetal term and the rudder push sway to port.
+        assert!(r > 0.0 && v < 0.0 && u > 0.0);
+        println!("REMUS 100 steady turn, tau = [{tau_u}, {}, {tau_r}]: u {u:.4} m/s, v {v:.4} m/s, r {r:.4} rad/s, radius {:.2} m", -1.25 * tau_r, u.hypot(v) / r);
+    }
+
+    #[test]
+    fn the_munk_moment_of_k_ca_1_would_make_remus100_yaw_away() {
+        // With C_A in C(nu) (k_CA = 1) the yaw row gains (m11 - m22) u v = (Y_vdot - X_udot) u v,
+        // negative for a slender body: a sideslip turns the bow further into it.
+        let with_munk = Hydrodynamics { k_ca: 1.0, ..REMUS };
+        let x = State { eta: Vector3::zeros(), nu: Vector3::new(2.0, 0.1, 0.0) };
+        let r_dot = |p: &Hydrodynamics| xdot(p, &x, &Vector3::zeros(), &Vector3::zeros()).nu[2];
+        assert_eq!(r_dot(&REMUS), 0.0);
+        let want = (with_munk.m11() - with_munk.m22()) * 2.0 * 0.1 / with_munk.m33();
+        assert!((r_dot(&with_munk) - want).abs() < 1e-15 && want < 0.0);
+    }
+
+    #[test]
+    fn remus100_coasts_down_without_gaining_energy() {
+        let f = body_only(0.0, 0.0);
+        let mut x = State { eta: Vector3::zeros(), nu: Vector3::new(2.0, -0.5, 0.6) };
+        let mut e = REMUS.kinetic_energy(&x.nu);
+        for i in 0..30_000 {
+            x = rk4_step(&REMUS, &f, i as f64 * 0.01, &x, 0.01);
+            let e_next = REMUS.kinetic_energy(&x.nu);
+            assert!(e_next <= e, "energy rose at step {i}: {e} -> {e_next}");
+            e = e_next;
+        }
     }
 
     #[test]
