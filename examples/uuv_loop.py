@@ -54,6 +54,11 @@ call, the time and the FMU's last log messages.
 API (the tests and the NumPy reference rely on it): `Scenario`, `load_scenarios`, `run`,
 `metrics`, `write_csv`, `plot`.
 
+The same master runs the FMI 3.0 flavour: `run(..., dist="dist/fmi3")` (or `--dist dist/fmi3`)
+loads dist/fmi3/*.fmu as fmpy FMU3Slaves (each unit follows its modelDescription's fmiVersion:
+fmi3GetFloat64/SetFloat64/Int32/Boolean, fmi3EnterInitializationMode(startTime), fmi3DoStep),
+the same calls in the same order (docs/fmi3.md).
+
 Usage: python examples/uuv_loop.py [SCENARIO] [--dist DIR]   (runs one scenario, prints metrics)
 """
 
@@ -84,6 +89,7 @@ from fmpy.fmi2 import (
     fmi2Real,
     fmi2ValueReference,
 )
+from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64, fmi3Int32, fmi3ValueReference
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIOS = REPO / "examples" / "scenarios.json"
@@ -199,10 +205,37 @@ class _Unit:
         self.instance_name = f"{label}#{next(_INSTANCES)}"
         self.log = _LOGS.setdefault(self.instance_name, collections.deque(maxlen=8))
         self.t = float("nan")
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipdir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.instance_name)
+        self.fmi3 = self.md.fmiVersion.startswith("3.")
+        slave = FMU3Slave if self.fmi3 else FMU2Slave
+        self.fmu = slave(guid=self.md.guid, unzipDirectory=unzipdir,
+                         modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.instance_name)
+        # The value-reference, Real, Integer and Boolean types and the get/set of the version.
+        if self.fmi3:
+            self.c_vr, self.c_real, self.c_int, self.c_bool = fmi3ValueReference, fmi3Float64, fmi3Int32, fmi3Boolean
+            self.get_real = self._sized(self.fmu.fmi3GetFloat64)
+            self.set_real = self._sized(self.fmu.fmi3SetFloat64)
+            self.set_int = self._sized(self.fmu.fmi3SetInt32)
+            self.set_bool = self._sized(self.fmu.fmi3SetBoolean)
+        else:
+            self.c_vr, self.c_real, self.c_int, self.c_bool = fmi2ValueReference, fmi2Real, fmi2Integer, fmi2Boolean
+            self.get_real, self.set_real = self.fmu.fmi2GetReal, self.fmu.fmi2SetReal
+            self.set_int, self.set_bool = self.fmu.fmi2SetInteger, self.fmu.fmi2SetBoolean
         self.instantiated = False
         self.initialized = False
+
+    @staticmethod
+    def _sized(fn):
+        """An FMI 3.0 get/set with the FMI 2.0 arguments: nValues = nValueReferences (scalars)."""
+        return lambda comp, vr, n, buf: fn(comp, vr, n, buf, n)
+
+    def do_step_function(self):
+        """(function, component) of doStep(component, t, h, noSetFMUStatePriorToCurrentPoint)."""
+        if not self.fmi3:
+            return self.fmu.fmi2DoStep, self.fmu.component
+        flags = [fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64()]
+        refs = [ctypes.byref(f) for f in flags]
+        step = self.fmu.fmi3DoStep
+        return (lambda comp, t, h, no_set: step(comp, t, h, no_set, *refs)), self.fmu.component
 
     def fail(self, what: str, why: str):
         log = "; ".join(self.log) if self.log else "(no log message)"
@@ -227,10 +260,10 @@ class _Unit:
     def reader(self, names):
         """A function returning the current values of `names` (Real) as a NumPy array."""
         n = len(names)
-        vr = (fmi2ValueReference * n)(*self.vrs(names))
-        buf = (fmi2Real * n)()
+        vr = (self.c_vr * n)(*self.vrs(names))
+        buf = (self.c_real * n)()
         view = np.frombuffer(buf, dtype=np.float64)
-        get = self.fmu.fmi2GetReal
+        get = self.get_real
         comp = self.fmu.component
 
         def read():
@@ -245,10 +278,10 @@ class _Unit:
     def writer(self, names):
         """A function setting the Reals `names` from a sequence of floats."""
         n = len(names)
-        vr = (fmi2ValueReference * n)(*self.vrs(names, causality="input"))
-        buf = (fmi2Real * n)()
+        vr = (self.c_vr * n)(*self.vrs(names, causality="input"))
+        buf = (self.c_real * n)()
         view = np.frombuffer(buf, dtype=np.float64)
-        set_ = self.fmu.fmi2SetReal
+        set_ = self.set_real
         comp = self.fmu.component
 
         def write(values):
@@ -262,18 +295,18 @@ class _Unit:
             if name not in self.vars:
                 raise LoopError(f"{self.label} ({self.md.modelName}) has no variable {name!r} (scenario override)")
             v = self.vars[name]
-            vr = (fmi2ValueReference * 1)(v.valueReference)
+            vr = (self.c_vr * 1)(v.valueReference)
             if v.type == "Boolean":
                 if not isinstance(value, bool):
                     raise LoopError(f"{self.label}.{name} is Boolean, the scenario gives {value!r}")
-                self.call(f"fmi2SetBoolean({name})", self.fmu.fmi2SetBoolean, self.fmu.component, vr, 1,
-                          (fmi2Boolean * 1)(value))
-            elif v.type in ("Integer", "Enumeration"):
-                self.call(f"fmi2SetInteger({name})", self.fmu.fmi2SetInteger, self.fmu.component, vr, 1,
-                          (fmi2Integer * 1)(int(value)))
-            elif v.type == "Real":
-                self.call(f"fmi2SetReal({name})", self.fmu.fmi2SetReal, self.fmu.component, vr, 1,
-                          (fmi2Real * 1)(float(value)))
+                self.call(f"fmi2SetBoolean({name})", self.set_bool, self.fmu.component, vr, 1,
+                          (self.c_bool * 1)(value))
+            elif v.type in ("Integer", "Enumeration", "Int32"):
+                self.call(f"fmi2SetInteger({name})", self.set_int, self.fmu.component, vr, 1,
+                          (self.c_int * 1)(int(value)))
+            elif v.type in ("Real", "Float64"):
+                self.call(f"fmi2SetReal({name})", self.set_real, self.fmu.component, vr, 1,
+                          (self.c_real * 1)(float(value)))
             else:
                 raise LoopError(f"{self.label}.{name}: cannot set a {v.type}")
 
@@ -289,12 +322,20 @@ class _Unit:
     def instantiate(self, start_time: float):
         self.t = start_time
         try:
-            self.fmu.instantiate(callbacks=_CALLBACKS)
+            if self.fmi3:
+                # FMI 3.0's logger gets no instance name: one callback per unit.
+                self.fmu.instantiate(logMessage=lambda env, status, cat, msg: _log_message(
+                    None, self.instance_name.encode(), status, cat, msg))
+            else:
+                self.fmu.instantiate(callbacks=_CALLBACKS)
         except Exception as e:  # fmpy raises a bare Exception when fmi2Instantiate returns NULL
             self.fail("fmi2Instantiate", str(e))
         self.instantiated = True
-        self.call("fmi2SetupExperiment", self.fmu.setupExperiment, None, start_time)
-        self.call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
+        if self.fmi3:
+            self.call("fmi3EnterInitializationMode", self.fmu.enterInitializationMode, None, start_time)
+        else:
+            self.call("fmi2SetupExperiment", self.fmu.setupExperiment, None, start_time)
+            self.call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
 
     def exit_initialization(self):
         self.call("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
@@ -358,7 +399,7 @@ def run(scenario: Scenario, dist=DEFAULT_DIST, master: str = "feedthrough") -> d
         read_ctrl = ctrl.reader(ctrl_outputs)
         write_ctrl = ctrl.writer(CONTROLLER_INPUTS)
         write_tau = plant.writer(["tau_u", "tau_r"])
-        steps = [(u, u.fmu.fmi2DoStep, u.fmu.component) for u in units]
+        steps = [(u, *u.do_step_function()) for u in units]
 
         # Initialisation: the controller's inputs, hence its initial guidance state, from the
         # submarine's and the plant's initial outputs.
