@@ -21,8 +21,10 @@
 //! | 6+2n          | z              | filter state for r_d' (not in the paper)         |
 
 pub mod backstepping;
+pub mod estimator;
 pub mod guidance;
 pub mod params;
+pub mod practical;
 pub mod rbf;
 
 use std::fmt;

@@ -59,6 +59,12 @@ fn base_unit(unit: &str) -> BaseUnit {
         "N.m" => (1, 2, -2, 0),
         "1" => (0, 0, 0, 0),
         "1/m" => (0, -1, 0, 0),
+        "1/s" => (0, 0, -1, 0),
+        "1/s2" => (0, 0, -2, 0),
+        "kg/s2" => (1, 0, -2, 0),
+        "kg.m2/s2" => (1, 2, -2, 0),
+        "m2/s5" => (0, 2, -5, 0),
+        "m2.s" => (0, 2, 1, 0),
         other => panic!("unit '{other}' has no entry in fmi2::description::base_unit"),
     };
     let nz = |e: i32| (e != 0).then_some(e);
