@@ -218,3 +218,46 @@ pub fn package(root: &Path, out: &Path) -> Result<std::path::PathBuf, String> {
     std::fs::write(&path, crate::zip::write(&files)).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(path)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scenario(plant: &str) -> String {
+        format!(r#"{{"paper": {{"stop_time": 300.0, "plant": {plant}}}}}"#)
+    }
+
+    #[test]
+    fn the_parameter_set_refuses_what_the_declaration_does_not_allow() {
+        for (plant, why) in [
+            (r#"{"tau_u": 1.0}"#, "not a parameter"),
+            (r#"{"scale": true}"#, "is a Real"),
+            (r#"{"fc_on": 1}"#, "is a Boolean"),
+            (r#"{"no_such": 1.0}"#, "has no variable no_such"),
+        ] {
+            let err = parameter_set(&scenario(plant)).unwrap_err();
+            assert!(err.contains(why), "{plant}: {err}");
+        }
+        let (ssv, stop) = parameter_set(&scenario(r#"{"scale": 1.1, "fc_on": false}"#)).unwrap();
+        assert_eq!(stop, 300.0);
+        assert!(
+            ssv.contains(r#"<ssv:Parameter name="UuvPlant.scale"><ssv:Real value="1.1"/></ssv:Parameter>"#),
+            "{ssv}"
+        );
+        assert!(
+            ssv.contains(r#"<ssv:Parameter name="UuvPlant.fc_on"><ssv:Boolean value="false"/></ssv:Parameter>"#),
+            "{ssv}"
+        );
+    }
+
+    #[test]
+    fn every_fmu_input_is_fed_exactly_once() {
+        let ssd = system_structure(300.0).unwrap();
+        for f in FMUS {
+            for v in (f.variables)().iter().filter(|v| v.causality == Causality::Input) {
+                let end = format!("endElement=\"{}\" endConnector=\"{}\"", f.name, v.name);
+                assert_eq!(ssd.matches(&end).count(), 1, "{}.{}", f.name, v.name);
+            }
+        }
+    }
+}
