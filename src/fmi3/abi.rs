@@ -49,7 +49,8 @@ pub struct Instance<M: Model> {
     fatal: bool,
 }
 
-/// An FMU state as handed to the importer.
+/// An FMU state as handed to the importer (`repr(C)`: the tag comes first).
+#[repr(C)]
 struct Snapshot<M: Model> {
     magic: u64,
     core: Core<M>,
