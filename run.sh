@@ -11,8 +11,15 @@ say() { printf '\n== %s\n' "$*"; }
 
 # Debian packages: libclang-dev (bindgen in fmi-sys, for the signature test), valgrind (the C-ABI
 # suite runs once under it), binutils (objdump, for the export and dependency checks),
-# gcc-mingw-w64-x86-64 (the linker of the Windows DLLs, fmu-build/src/windows.rs).
+# gcc-mingw-w64-x86-64 (the linker of the Windows DLLs, fmu-build/src/windows.rs), wine64 (runs
+# them in tests/test_windows_dll.py; without its recommends: fonts, GL, GStreamer are not needed).
+# `ensure_debian --no-install-recommends PKG...` installs without recommended packages.
 ensure_debian() {
+    local opts=()
+    if [ "${1:-}" = "--no-install-recommends" ]; then
+        opts+=("$1")
+        shift
+    fi
     local missing=()
     for pkg in "$@"; do
         dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
@@ -22,7 +29,7 @@ ensure_debian() {
         local sudo=""
         [ "$(id -u)" -ne 0 ] && sudo="sudo"
         $sudo apt-get update -qq
-        DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${missing[@]}" >/dev/null
+        DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${opts[@]}" "${missing[@]}" >/dev/null
     fi
 }
 
@@ -64,7 +71,7 @@ for line in sys.stdin:
 }
 
 cmd_main() {
-    ensure_debian gcc-mingw-w64-x86-64
+    ensure_debian libclang-dev gcc-mingw-w64-x86-64
     ensure_venv
     build
     say "MotherSubmarine alone through fmpy"
@@ -75,6 +82,7 @@ cmd_main() {
 
 cmd_test() {
     ensure_debian libclang-dev valgrind binutils gcc-mingw-w64-x86-64
+    ensure_debian --no-install-recommends wine64
     ensure_venv
     build
     say "model descriptions are up to date"

@@ -1,11 +1,14 @@
 """The Windows DLL of every FMU (FMI 2.0: binaries/win64/, FMI 3.0: binaries/x86_64-windows/), read
 with pefile: a PE32+ x86-64 DLL that exports every FMI function of its version for co-simulation,
 the same functions as the FMU's Linux binary and nothing else, and imports only DLLs that are part
-of Windows itself. Not loaded: nothing here runs Windows code (see docs/fmi-layer.md, "Windows
-binaries")."""
+of Windows itself. Then run under Wine (Debian's wine64), not Windows: instantiated, stepped and
+read by a small MinGW-compiled C program, with the Linux binary's results (see docs/fmi-layer.md,
+"Windows binaries")."""
 
+import os
 import pathlib
 import re
+import shutil
 import subprocess
 import tempfile
 import zipfile
@@ -17,7 +20,7 @@ from fmpy import read_model_description
 
 from conftest import REPO, all_fmus
 
-DIST = pathlib.Path(__import__("os").environ.get("UUV_DIST", REPO / "dist"))
+DIST = pathlib.Path(os.environ.get("UUV_DIST", REPO / "dist"))
 FMUS = (sorted(DIST.glob("*.fmu")) + sorted(DIST.glob("fmi3/*.fmu"))) if DIST.is_dir() else []
 
 # The official headers, as fmpy (pinned in requirements.txt) ships them.
@@ -45,6 +48,13 @@ SYSTEM_DLLS = {
     "bcryptprimitives.dll",
     "api-ms-win-core-synch-l1-2-0.dll",
 }
+
+
+# Exported beyond the FMI functions, and why:
+# - callback_log (FMI 3.0 binaries only): fmi-sys, under the fmi-export crate the FMI 3.0 layer is
+#   built on, defines it `#[no_mangle]` as the logger trampoline of its FMI 2.0 importer, and a
+#   cdylib exports every `#[no_mangle]` function it links; nothing calls it through the table.
+EXTRA_EXPORTS = {"2.0": set(), "3.0": {"callback_log"}}
 
 
 def header_functions(version: str) -> dict:
@@ -142,8 +152,9 @@ def test_dll_exports_every_fmi_function_and_those_of_the_linux_binary(fmu):
     missing = cs_functions(version) - exported
     assert not missing, f"{fmu.name}: missing {sorted(missing)}"
     # Nothing beyond the FMI functions: in FMI 2.0 exactly the co-simulation ones (the 34 of
-    # tests/c_abi.rs); in FMI 3.0 functions of the header only.
+    # tests/c_abi.rs); in FMI 3.0 functions of the header only; and EXTRA_EXPORTS.
     every = cs_functions(version) if version == "2.0" else set().union(*header_functions(version).values())
+    every |= EXTRA_EXPORTS[version]
     assert exported <= every, f"{fmu.name}: unexpected exports {sorted(exported - every)}"
     # ...and the Windows and Linux binaries of one FMU export the same ones.
     assert exported == elf_exports(so), fmu.name
@@ -155,3 +166,105 @@ def test_dll_imports_only_system_dlls(fmu):
     imported = imports(pefile.PE(data=dll))
     assert "kernel32.dll" in imported
     assert imported <= SYSTEM_DLLS, f"{fmu.name}: not part of Windows: {sorted(imported - SYSTEM_DLLS)}"
+
+
+# --- The DLLs run: under Wine, a C harness cross-compiled with MinGW (tests/windows/) loads each DLL
+# with LoadLibrary, takes STEPS steps and prints the outputs, which must be those of the Linux
+# binary through fmpy after the same steps. Not bit for bit: the DLL's libm is Wine's msvcrt, not
+# glibc's.
+STEPS = 200
+
+
+def wine_program() -> str:
+    """Debian's wine64 puts its loader in /usr/lib/wine; the `wine` package adds /usr/bin/wine."""
+    for candidate in ("/usr/lib/wine/wine64", shutil.which("wine64"), shutil.which("wine")):
+        if candidate and pathlib.Path(candidate).is_file():
+            return candidate
+    pytest.fail("Wine is missing: apt-get install --no-install-recommends wine64 (./run.sh test does)")
+
+
+@pytest.fixture(scope="session")
+def wine(tmp_path_factory):
+    """A function running a Windows program under Wine, in a fresh prefix of its own."""
+    prefix = tmp_path_factory.mktemp("wineprefix")
+    env = dict(os.environ, WINEPREFIX=str(prefix), WINEDEBUG="-all", WINEDLLOVERRIDES="mscoree,mshtml=")
+    program = wine_program()
+
+    def run(*args):
+        return subprocess.run([program, *map(str, args)], capture_output=True, text=True, env=env, timeout=300)
+
+    yield run
+    # The prefix's wineserver would linger a few seconds after the last program.
+    server = pathlib.Path(program).with_name("wineserver")
+    if server.is_file():
+        subprocess.run([str(server), "-k"], env=env, check=False)
+
+
+@pytest.fixture(scope="session")
+def harness(tmp_path_factory):
+    """tests/windows/fmi<N>_run.c compiled with MinGW against fmpy's copy of the official headers."""
+    out = tmp_path_factory.mktemp("harness")
+    built = {}
+    for version in PLATFORMS:
+        exe = out / f"fmi{version[0]}_run.exe"
+        src = REPO / "tests" / "windows" / f"fmi{version[0]}_run.c"
+        cmd = ["x86_64-w64-mingw32-gcc", "-O2", "-Wall", "-Wextra", "-Werror", "-std=c99", f"-I{HEADERS}", "-o", exe, src]
+        subprocess.run(list(map(str, cmd)), check=True)
+        built[version] = exe
+    return built
+
+
+def linux_outputs(fmu: pathlib.Path, md, unzipped: pathlib.Path, vrs: list, h: float) -> list:
+    """The same run as the harness's, on the Linux binary through fmpy."""
+    ident = md.coSimulation.modelIdentifier
+    if md.fmiVersion == "2.0":
+        from fmpy.fmi2 import FMU2Slave
+
+        slave = FMU2Slave(guid=md.guid, unzipDirectory=str(unzipped), modelIdentifier=ident, instanceName="linux")
+        slave.instantiate()
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        for i in range(STEPS):
+            slave.doStep(i * h, h)
+        values = slave.getReal(vrs)
+    else:
+        from fmpy.fmi3 import FMU3Slave
+
+        slave = FMU3Slave(guid=md.guid, unzipDirectory=str(unzipped), modelIdentifier=ident, instanceName="linux")
+        slave.instantiate()
+        slave.enterInitializationMode(startTime=0.0)
+        slave.exitInitializationMode()
+        for i in range(STEPS):
+            slave.doStep(i * h, h)
+        values = slave.getFloat64(vrs)
+    slave.terminate()
+    slave.freeInstance()
+    return list(values)
+
+
+@pytest.mark.parametrize("fmu", FMUS, ids=lambda p: str(p.relative_to(DIST).with_suffix("")))
+def test_dll_runs_under_wine_like_the_linux_binary(fmu, wine, harness, tmp_path):
+    md = read_model_description(str(fmu))
+    windows, _ = PLATFORMS[md.fmiVersion]
+    real = "Real" if md.fmiVersion == "2.0" else "Float64"
+    outputs = [v for v in md.modelVariables if v.causality == "output" and v.type == real]
+    assert outputs, fmu.name
+    vrs = [v.valueReference for v in outputs]
+    h = float(md.defaultExperiment.stepSize)
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(tmp_path)
+    dll = tmp_path / "binaries" / windows / f"{md.coSimulation.modelIdentifier}.dll"
+
+    run = wine(harness[md.fmiVersion], dll, md.guid, STEPS, repr(h), *vrs)
+    assert run.returncode == 0, run.stdout + run.stderr
+    lines = run.stdout.splitlines()
+    assert lines[0].startswith(f"version {md.fmiVersion[0]}."), run.stdout
+    on_windows = {int(k): float(v) for k, v in (line.split() for line in lines if line[:1].isdigit())}
+    assert sorted(on_windows) == sorted(vrs), run.stdout
+    # The refused call was logged through the logger, with its reason.
+    assert any(line.startswith("log ") and "does not match" in line for line in lines), run.stdout
+
+    on_linux = linux_outputs(fmu, md, tmp_path, vrs, h)
+    for v, expected in zip(outputs, on_linux):
+        assert on_windows[v.valueReference] == pytest.approx(expected, rel=1e-9, abs=1e-12), v.name

@@ -65,10 +65,13 @@ pub fn package(out: &Path, fmu: &Fmi3Fmu, binaries: &[(&str, Vec<u8>)]) -> Resul
 /// Builds and packages every FMI 3.0 FMU into `out/fmi3/`; returns the paths written.
 pub fn build_and_package(root: &Path, release: &Path, out: &Path) -> Result<Vec<PathBuf>, String> {
     let libs = build(root, release)?;
+    let crates: Vec<&str> = FMUS.iter().map(|fmu| fmu.crate_name).collect();
+    let dlls = crate::windows::build_dlls(root, &crate::target_dir(root), &crates)?;
     let mut written = Vec::new();
-    for (fmu, lib) in FMUS.iter().zip(&libs) {
+    for ((fmu, lib), dll) in FMUS.iter().zip(&libs).zip(&dlls) {
         let so = std::fs::read(lib).map_err(|e| format!("{}: {e}", lib.display()))?;
-        written.push(package(out, fmu, &[("x86_64-linux", so)])?);
+        let dll = std::fs::read(dll).map_err(|e| format!("{}: {e}", dll.display()))?;
+        written.push(package(out, fmu, &[("x86_64-linux", so), ("x86_64-windows", dll)])?);
     }
     Ok(written)
 }
