@@ -89,8 +89,8 @@ cmd_test() {
     cargo run -q --release -p fmu-build -- check
     say "cargo test (unit tests, signatures, C-ABI conformance on the built binaries)"
     cargo test -q --release --workspace
-    say "the C-ABI suites once more, under valgrind"
-    for bin in $(test_binaries --test c_abi --test conformance); do
+    say "the C-ABI suites once more, under valgrind (and the FMI 3.0 entry points, docs/fmi3.md)"
+    for bin in $(test_binaries --features fmi3 --test c_abi --test conformance --test fmi3_abi); do
         valgrind -q --error-exitcode=99 --leak-check=full --show-leak-kinds=definite --errors-for-leak-kinds=definite "$bin" --test-threads=1 -q
     done
     say "pytest (fmpy, fmutool)"
