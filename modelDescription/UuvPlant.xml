@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="UuvPlant" guid="{7ddb6a62-12b0-57d6-6ec1-2755c0660a48}" description="The underactuated UUV of Xu, Wang, Zhang (2015), eq. (1)-(2), horizontal plane, with the disturbance of eq. (42)-(43): surge force and yaw moment in, position, heading and velocities out" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="UuvPlant" guid="{7aef761d-002f-bd3a-8cee-3a4808020b88}" description="The underactuated UUV of Xu, Wang, Zhang (2015), eq. (1)-(2), horizontal plane, with the disturbance of eq. (42)-(43): surge force and yaw moment in, position, heading and velocities out" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="UuvPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="kg">
@@ -43,6 +43,9 @@
     </Unit>
     <Unit name="1/m">
       <BaseUnit m="-1"/>
+    </Unit>
+    <Unit name="kg/m2">
+      <BaseUnit kg="1" m="-2"/>
     </Unit>
   </UnitDefinitions>
   <LogCategories>
@@ -164,6 +167,12 @@
     </ScalarVariable>
     <ScalarVariable name="Y_taur" valueReference="36" description="Sway force per unit yaw moment, tau = [tau_u, Y_taur tau_r, tau_r]: 0 = a pure moment (the paper); a rudder at x_rudder gives 1/x_rudder (REMUS 100: -1.25)" causality="parameter" variability="fixed" initial="exact">
       <Real start="0.0" unit="1/m"/>
+    </ScalarVariable>
+    <ScalarVariable name="CF_k" valueReference="37" description="Cross-flow drag by strips (MSS crossFlowDrag.m): 1/2 rho T C_d,2D of one metre of hull; 0 = none (the paper); adds [0, Y, N] = -sum CF_k |v + x r| (v + x r) [1, x] dx" causality="parameter" variability="fixed" initial="exact">
+      <Real start="0.0" unit="kg/m2" min="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="CF_L" valueReference="38" description="Hull length of the cross-flow drag, 21 strips from -CF_L/2 to CF_L/2 (REMUS 100: 1.6 m)" causality="parameter" variability="fixed" initial="exact">
+      <Real start="0.0" unit="m" min="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

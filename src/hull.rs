@@ -28,14 +28,23 @@ pub struct Hydrodynamics {
     /// 1 in eq. (1) of the paper (C built from m11, m22) and in every nominal model; 0 in MSS
     /// `remus100.m`, which zeroes C_A's horizontal-plane terms (among them the Munk moment).
     pub k_ca: f64,
+    /// Cross-flow drag by strip theory, as MSS `crossFlowDrag.m`: the coefficient
+    /// 1/2 rho T C_d,2D of one metre of hull (kg/m2; 0 = none, as in eq. (1)) ...
+    pub cf_k: f64,
+    /// ... over a hull of this length (m), on 21 strips.
+    pub cf_l: f64,
 }
+
+/// The strips of [`Hydrodynamics::cross_flow`]: x = -L/2, -L/2 + L/20, ..., L/2, each L/20 wide,
+/// as in MSS `crossFlowDrag.m`.
+const CROSS_FLOW_STRIPS: usize = 20;
 
 impl Hydrodynamics {
     /// The eleven coefficients in Table 1's order: m, I_z, X_udot, Y_vdot, N_rdot, X_u, X_u|u|,
     /// Y_v, Y_v|v|, N_r, N_r|r| (the order in which the FMUs declare them).
     pub fn from_table_order(p: [f64; 11]) -> Self {
         let [m, i_z, x_udot, y_vdot, n_rdot, x_u, x_uu, y_v, y_vv, n_r, n_rr] = p;
-        Hydrodynamics { m, i_z, x_udot, y_vdot, n_rdot, x_u, x_uu, y_v, y_vv, n_r, n_rr, k_ca: 1.0 }
+        Hydrodynamics { m, i_z, x_udot, y_vdot, n_rdot, x_u, x_uu, y_v, y_vv, n_r, n_rr, k_ca: 1.0, cf_k: 0.0, cf_l: 0.0 }
     }
 
     /// Table 1 as this project reads it (see docs/uuv-plant.md for the added-mass signs).
@@ -52,6 +61,8 @@ impl Hydrodynamics {
         n_r: 50.0,
         n_rr: 100.0,
         k_ca: 1.0,
+        cf_k: 0.0,
+        cf_l: 0.0,
     };
 
     /// The horizontal plane (surge, sway, yaw) of Fossen's REMUS 100 model: MSS toolbox
@@ -61,17 +72,18 @@ impl Hydrodynamics {
     /// constants T1 = T2 = 20 s, T6 = 1 s); its helpers turn them into coefficients: the mass and
     /// inertia of a prolate spheroid (`spheroid.m`), Lamb's k-factors for the added mass
     /// (`imlay61.m`, commit aef1e73, eccentricity e = sqrt(1 - (b/a)^2)), D = M / T (`Dmtrx.m`),
-    /// surge drag 1/2 rho C_d pi (D/2)^2 (`forceLiftDrag.m`
-    /// at zero angle of attack) and cross-flow drag by 20 strips (`crossFlowDrag.m`, Hoerner's
-    /// C_d,2D = 1.198 for a circular section). `remus100_figures_give_these_coefficients` below
-    /// recomputes every value from those figures.
+    /// surge drag 1/2 rho C_d pi (D/2)^2 (`forceLiftDrag.m` at zero angle of attack) and the
+    /// cross-flow drag of 21 strips (`crossFlowDrag.m`, Hoerner's C_d,2D = 1.198 for a circular
+    /// section), which is the sway and yaw quadratic drag, so Y_v|v| = N_r|r| = 0 here.
+    /// `remus100_figures_give_these_coefficients` below recomputes every value from those
+    /// figures.
     ///
     /// What eq. (1)'s structure cannot hold is dropped or set as documented in docs/uuv-plant.md:
     /// MSS fades the linear surge and sway damping with exp(-3 U), so that at the paper's speeds
-    /// (1-2.8 m/s) it is below 5 % of its low-speed value (1.62 kg/s, 2.97 kg/s): taken as 0; the
-    /// cross-flow drag's mixed v-r terms and the v^2 part of the surge drag are dropped; the
-    /// horizontal-plane C_A is zero as in MSS (k_CA = 0). The rudder's sway force is the plant's
-    /// `Y_taur` parameter, not a hull coefficient.
+    /// (1-2.8 m/s) it is below 5 % of its low-speed value (1.59 kg/s, 3.02 kg/s): taken as 0; the
+    /// v^2 part of the surge drag is dropped; the horizontal-plane C_A is zero as in MSS
+    /// (k_CA = 0). The rudder's sway force is the plant's `Y_taur` parameter, not a hull
+    /// coefficient.
     pub const REMUS_100: Hydrodynamics = Hydrodynamics {
         m: 31.00,
         i_z: 4.024,
@@ -81,10 +93,12 @@ impl Hydrodynamics {
         x_u: 0.0,
         x_uu: 6.109,
         y_v: 0.0,
-        y_vv: 196.1,
+        y_vv: 0.0,
         n_r: 7.450,
-        n_rr: 28.93,
+        n_rr: 0.0,
         k_ca: 0.0,
+        cf_k: 116.74,
+        cf_l: 1.6,
     };
 
     /// Every mass, inertia, added mass and damping coefficient times `k` (the paper's actual
@@ -103,7 +117,27 @@ impl Hydrodynamics {
             n_r: k * self.n_r,
             n_rr: k * self.n_rr,
             k_ca: self.k_ca,
+            cf_k: k * self.cf_k,
+            cf_l: self.cf_l,
         }
+    }
+
+    /// The cross-flow drag [0, Y, N] in the body frame: every strip at x along the hull meets
+    /// the flow v + x r across it, so Y = -sum cf_k |v + x r| (v + x r) dx and N = -sum x (...) dx
+    /// (MSS `crossFlowDrag.m`). For v alone this is Y_v|v| |v| v with Y_v|v| = 1.05 cf_k L (21
+    /// strips of L/20); for r alone, N_r|r| |r| r; the mixed terms couple sway and yaw.
+    pub fn cross_flow(&self, nu: &Vector3<f64>) -> Vector3<f64> {
+        let (v, r) = (nu[1], nu[2]);
+        let dx = self.cf_l / CROSS_FLOW_STRIPS as f64;
+        let (mut y, mut n) = (0.0, 0.0);
+        for i in 0..=CROSS_FLOW_STRIPS {
+            let x = -0.5 * self.cf_l + i as f64 * dx;
+            let w = v + x * r;
+            let f = -self.cf_k * w.abs() * w * dx;
+            y += f;
+            n += x * f;
+        }
+        Vector3::new(0.0, y, n)
     }
 
     /// The diagonal of M: [m11, m22, m33].
@@ -199,6 +233,7 @@ impl Hydrodynamics {
         ];
         all.iter().all(|p| p.is_finite())
             && (0.0..=1.0).contains(&self.k_ca)
+            && [self.cf_k, self.cf_l].iter().all(|c| c.is_finite() && *c >= 0.0)
             && self.m11() > 0.0
             && self.m22() > 0.0
             && self.m33() > 0.0
@@ -259,9 +294,14 @@ mod tests {
         let cd_2d = 1.21082 + (0.5 - 0.493252) / (0.558473 - 0.493252) * (1.08356 - 1.21082);
         let dx = l / 20.0;
         let strips = (0..=20).map(|i| -l / 2.0 + i as f64 * dx);
-        let y_vv = 0.5 * 1026.0 * d * cd_2d * 21.0 * dx;
-        let n_rr = 0.5 * 1026.0 * d * cd_2d * strips.map(|x| x * x * x.abs()).sum::<f64>() * dx;
+        let cf_k = 0.5 * 1026.0 * d * cd_2d;
+        let y_vv = cf_k * 21.0 * dx;
+        let n_rr = cf_k * strips.map(|x| x * x * x.abs()).sum::<f64>() * dx;
         let p = Hydrodynamics::REMUS_100;
+        // The strips give these quadratic drags for pure sway and pure yaw.
+        let (pure_v, pure_r) = (p.cross_flow(&Vector3::new(2.0, 0.3, 0.0)), p.cross_flow(&Vector3::new(2.0, 0.0, -0.2)));
+        let (p_y_vv, p_n_rr) = (-pure_v[1] / 0.09, pure_r[2] / 0.04);
+        assert!(pure_v[2].abs() < 1e-12 && pure_r[1].abs() < 1e-12, "{pure_v} {pure_r}");
         let pairs = [
             ("m", p.m, m),
             ("I_z", p.i_z, i_z),
@@ -269,9 +309,10 @@ mod tests {
             ("Y_vdot", p.y_vdot, y_vdot),
             ("N_rdot", p.n_rdot, n_rdot),
             ("X_uu", p.x_uu, x_uu),
-            ("Y_vv", p.y_vv, y_vv),
             ("N_r", p.n_r, n_r),
-            ("N_rr", p.n_rr, n_rr),
+            ("cross-flow k", p.cf_k, cf_k),
+            ("cross-flow Y_v|v|", p_y_vv, y_vv),
+            ("cross-flow N_r|r|", p_n_rr, n_rr),
         ];
         for (name, got, want) in pairs {
             println!("{name}: {want:.6}");
@@ -279,7 +320,7 @@ mod tests {
         }
         println!("low-speed X_u, Y_v: {:.4} {:.4}; at 1 m/s {:.4} {:.4}", low_speed[0], low_speed[1], low_speed[0] * (-3.0f64).exp(), low_speed[1] * (-3.0f64).exp());
         assert!(low_speed.iter().all(|d| d * (-3.0f64).exp() < 0.05 * d));
-        assert_eq!((p.x_u, p.y_v, p.k_ca), (0.0, 0.0, 0.0));
+        assert_eq!((p.x_u, p.y_v, p.y_vv, p.n_rr, p.k_ca, p.cf_l), (0.0, 0.0, 0.0, 0.0, 0.0, l));
         assert!(p.is_valid());
     }
 

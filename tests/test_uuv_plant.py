@@ -47,10 +47,21 @@ def tau_d(t, psi, fc_gain, f_earth):
     return np.array([c * fx + s * fy, -s * fx + c * fy, mz])
 
 
-def reference_rhs(scale, tau_u, tau_r, fc_gain, f_earth, hull=TABLE_1, k_CA=1.0, Y_taur=0.0):
+def cross_flow(k, length, v, r):
+    """MSS crossFlowDrag.m: 21 strips at x = -L/2 ... L/2, each L/20 wide, meeting the flow
+    v + x r across them; returns the sway force and the yaw moment."""
+    x = np.linspace(-length / 2, length / 2, 21)
+    w = v + x * r
+    drag = -k * np.abs(w) * w * (length / 20)
+    return float(drag.sum()), float((x * drag).sum())
+
+
+def reference_rhs(scale, tau_u, tau_r, fc_gain, f_earth, hull=TABLE_1, k_CA=1.0, Y_taur=0.0, CF_k=0.0, CF_L=0.0):
     """Eq. (2), with C(nu) = C_RB(nu) + k_CA C_A(nu) (the paper: k_CA = 1, so the Coriolis
-    masses are m11, m22) and a sway force Y_taur tau_r beside the yaw moment (the paper: 0)."""
+    masses are m11, m22), a sway force Y_taur tau_r beside the yaw moment and the cross-flow
+    drag of a hull CF_L long (the paper: neither)."""
     p = {k: scale * v for k, v in hull.items()}
+    cf_k = scale * CF_k
     m11, m22, m33 = p["m"] - p["X_udot"], p["m"] - p["Y_vdot"], p["I_z"] - p["N_rdot"]
     c11, c22 = p["m"] - k_CA * p["X_udot"], p["m"] - k_CA * p["Y_vdot"]
 
@@ -60,13 +71,14 @@ def reference_rhs(scale, tau_u, tau_r, fc_gain, f_earth, hull=TABLE_1, k_CA=1.0,
         d22 = p["Y_v"] + p["Y_vv"] * abs(v)
         d33 = p["N_r"] + p["N_rr"] * abs(r)
         td1, td2, td3 = tau_d(t, psi, fc_gain, f_earth)
+        y_cf, n_cf = cross_flow(cf_k, CF_L, v, r) if cf_k else (0.0, 0.0)
         return [
             math.cos(psi) * u - math.sin(psi) * v,
             math.sin(psi) * u + math.cos(psi) * v,
             r,
             c22 / m11 * v * r - d11 / m11 * u + tau_u / m11 + td1 / m11,
-            -c11 / m22 * u * r - d22 / m22 * v + Y_taur * tau_r / m22 + td2 / m22,
-            (c11 - c22) / m33 * u * v - d33 / m33 * r + tau_r / m33 + td3 / m33,
+            -c11 / m22 * u * r - d22 / m22 * v + (Y_taur * tau_r + y_cf) / m22 + td2 / m22,
+            (c11 - c22) / m33 * u * v - d33 / m33 * r + (tau_r + n_cf) / m33 + td3 / m33,
         ]
 
     return rhs
@@ -262,7 +274,7 @@ def test_a_blow_up_is_a_discard_with_finite_outputs_and_can_be_rolled_back(fmu):
 
 
 def remus100_plant():
-    """The plant overrides of examples/scenarios.json's remus100: hull, k_CA, Y_taur, the rest."""
+    """The plant overrides of examples/scenarios.json's remus100: the Table 1 names, the rest."""
     plant = dict(uuv_loop.load_scenarios()["remus100"].plant)
     hull = {k: plant.pop(k) for k in TABLE_1}
     return hull, plant
@@ -272,8 +284,12 @@ def test_remus100_scenario_is_fossens_hull_and_the_paper_start():
     hull, rest = remus100_plant()
     # Recomputed from remus100.m's figures in src/hull.rs (remus100_figures_give_these_coefficients).
     assert hull == dict(m=31.0, I_z=4.024, X_udot=-0.8389, Y_vdot=-29.44, N_rdot=-3.426,
-                        X_u=0.0, X_uu=6.109, Y_v=0.0, Y_vv=196.1, N_r=7.45, N_rr=28.93)
-    assert (rest["k_CA"], rest["Y_taur"], rest["scale"], rest["fc_on"]) == (0.0, -1.25, 1.0, True)
+                        X_u=0.0, X_uu=6.109, Y_v=0.0, Y_vv=0.0, N_r=7.45, N_rr=0.0)
+    assert (rest["k_CA"], rest["Y_taur"], rest["CF_k"], rest["CF_L"]) == (0.0, -1.25, 116.74, 1.6)
+    assert (rest["scale"], rest["fc_on"]) == (1.0, True)
+    # The cross-flow strips give the quadratic sway and yaw drag of MSS: 196.1 kg/m, 28.93 kg m2.
+    assert -cross_flow(116.74, 1.6, 0.5, 0.0)[0] / 0.25 == pytest.approx(196.1, rel=1e-3)
+    assert -cross_flow(116.74, 1.6, 0.0, 0.5)[1] / 0.25 == pytest.approx(28.93, rel=1e-3)
     assert [rest[n + "0"] for n in STATE] == PAPER_START
     # The disturbance is scaled by the surge-mass ratio (docs/uuv-plant.md).
     m11 = hull["m"] - hull["X_udot"]
@@ -283,10 +299,10 @@ def test_remus100_scenario_is_fossens_hull_and_the_paper_start():
 def test_paper_defaults_of_the_new_parameters(fmu):
     md = read_model_description(fmu[0])
     start = {v.name: float(v.start) for v in md.modelVariables if v.type == "Real" and v.start is not None}
-    assert (start["k_CA"], start["Y_taur"]) == (1.0, 0.0)
+    assert (start["k_CA"], start["Y_taur"], start["CF_k"], start["CF_L"]) == (1.0, 0.0, 0.0, 0.0)
     # Setting them to their defaults changes nothing, to the bit.
     runs = []
-    for extra in ({}, dict(k_CA=1.0, Y_taur=0.0)):
+    for extra in ({}, dict(k_CA=1.0, Y_taur=0.0, CF_k=0.0, CF_L=0.0)):
         plant = Plant(*fmu, name=f"defaults{len(runs)}", scale=1.1, **extra)
         for k in range(300):
             plant.set(**manoeuvre(k * 0.1))
@@ -316,7 +332,7 @@ def test_remus100_matches_solve_ivp_through_a_manoeuvre(fmu):
         plant.step(h)
         f_earth = [inputs["F_x"], inputs["F_y"], inputs["M_z"]]
         rhs = reference_rhs(1.0, inputs["tau_u"], inputs["tau_r"], rest["fc_gain"], f_earth,
-                            hull=hull, k_CA=rest["k_CA"], Y_taur=rest["Y_taur"])
+                            hull=hull, k_CA=rest["k_CA"], Y_taur=rest["Y_taur"], CF_k=rest["CF_k"], CF_L=rest["CF_L"])
         sol = solve_ivp(rhs, (t, t + h), s, method="DOP853", rtol=1e-10, atol=1e-12)
         assert sol.success, sol.message
         s = sol.y[:, -1]
@@ -345,8 +361,8 @@ def test_remus100_terminal_speed_and_steady_turn(fmu):
     u, v, r = plant.get(["u", "v", "r"])
     plant.close()
     assert abs(u - 2.5) < 1e-6 and abs(v) < 1e-6 and abs(r) < 1e-6
-    # A steady turn: no Munk moment (k_CA = 0), so yaw alone sets the rate,
-    # N_rr r^2 + N_r r = tau_r; sway and surge then balance with the rudder's side force.
+    # A steady turn, where (k_CA = 0, X_u = Y_v = 0) surge, sway and yaw balance, written out:
+    # m v r - X_u|u| |u| u + tau_u = 0, -m u r + Y_cf + Y_taur tau_r = 0, -N_r r + N_cf + tau_r = 0.
     tau_u, tau_r = 20.0, 2.0
     plant = Plant(*fmu, name="remus_turn", **hull, **rest)
     plant.set(tau_u=tau_u, tau_r=tau_r)
@@ -354,10 +370,10 @@ def test_remus100_terminal_speed_and_steady_turn(fmu):
         plant.step(1.0)
     u, v, r = plant.get(["u", "v", "r"])
     plant.close()
-    n_r, n_rr = hull["N_r"], hull["N_rr"]
-    assert r == pytest.approx((-n_r + math.sqrt(n_r**2 + 4 * n_rr * tau_r)) / (2 * n_rr), abs=1e-9)
     m = hull["m"]
-    assert -m * u * r - hull["Y_vv"] * abs(v) * v + rest["Y_taur"] * tau_r == pytest.approx(0.0, abs=1e-8)
+    y_cf, n_cf = cross_flow(rest["CF_k"], rest["CF_L"], v, r)
     assert m * v * r - hull["X_uu"] * abs(u) * u + tau_u == pytest.approx(0.0, abs=1e-8)
+    assert -m * u * r + y_cf + rest["Y_taur"] * tau_r == pytest.approx(0.0, abs=1e-8)
+    assert -hull["N_r"] * r + n_cf + tau_r == pytest.approx(0.0, abs=1e-8)
     print(f"REMUS 100 steady turn: u {u:.4f} m/s, v {v:.4f} m/s, r {r:.4f} rad/s, radius {math.hypot(u, v) / r:.2f} m")
-    assert 5.0 < math.hypot(u, v) / r < 20.0
+    assert 3 * 1.6 < math.hypot(u, v) / r < 50.0  # a few hull lengths to a few tens of metres

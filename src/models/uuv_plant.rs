@@ -64,6 +64,10 @@ variables! {
             .parameter(TABLE_1.k_ca).unit("1").min(0.0).max(1.0),
         Y_taur = Variable::real("Sway force per unit yaw moment, tau = [tau_u, Y_taur tau_r, tau_r]: 0 = a pure moment (the paper); a rudder at x_rudder gives 1/x_rudder (REMUS 100: -1.25)")
             .parameter(0.0).unit("1/m"),
+        CF_k = Variable::real("Cross-flow drag by strips (MSS crossFlowDrag.m): 1/2 rho T C_d,2D of one metre of hull; 0 = none (the paper); adds [0, Y, N] = -sum CF_k |v + x r| (v + x r) [1, x] dx")
+            .parameter(TABLE_1.cf_k).unit("kg/m2").min(0.0),
+        CF_L = Variable::real("Hull length of the cross-flow drag, 21 strips from -CF_L/2 to CF_L/2 (REMUS 100: 1.6 m)")
+            .parameter(TABLE_1.cf_l).unit("m").min(0.0),
     }
 }
 
@@ -84,7 +88,8 @@ const TABLE_1_VARS: [V; 11] = [V::m, V::I_z, V::X_udot, V::Y_vdot, V::N_rdot, V:
 
 fn hydrodynamics(values: &Values) -> Hydrodynamics {
     let table_order = Hydrodynamics::from_table_order(TABLE_1_VARS.map(|var| values.get(var.idx())));
-    Hydrodynamics { k_ca: values.get(V::k_CA.idx()), ..table_order }.scaled(values.get(V::scale.idx()))
+    let g = |var: V| values.get(var.idx());
+    Hydrodynamics { k_ca: g(V::k_CA), cf_k: g(V::CF_k), cf_l: g(V::CF_L), ..table_order }.scaled(g(V::scale))
 }
 
 /// The inputs held over a communication step.

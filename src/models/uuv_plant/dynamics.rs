@@ -25,12 +25,17 @@ impl State {
     }
 }
 
-/// Eq. (1)-(2): eta' = J(psi) nu, M nu' = tau + tau_d - C(nu) nu - D(nu) nu (g(eta) = 0).
+/// Eq. (1)-(2): eta' = J(psi) nu, M nu' = tau + tau_d - C(nu) nu - D(nu) nu (g(eta) = 0), plus
+/// the cross-flow drag of [`Hydrodynamics::cross_flow`] where the hull has one (not in the paper).
 /// `tau` and `tau_d` are in the body frame; `tau` = [tau_u, 0, tau_r] in the paper (no sway
 /// actuator), [tau_u, Y_taur tau_r, tau_r] for a rudder, whose moment comes with a sway force.
 pub fn xdot(p: &Hydrodynamics, x: &State, tau: &Vector3<f64>, tau_d: &Vector3<f64>) -> State {
     let nu = &x.nu;
-    let forces = tau + tau_d - p.c_matrix(nu) * nu - p.d_matrix(nu) * nu;
+    let mut forces = tau + tau_d - p.c_matrix(nu) * nu - p.d_matrix(nu) * nu;
+    // Zero in the paper's model; skipped there, so that its arithmetic stays as it was.
+    if p.cf_k != 0.0 {
+        forces += p.cross_flow(nu);
+    }
     State { eta: j_psi(x.eta[2]) * nu, nu: forces.component_div(&p.m_diag()) }
 }
 
@@ -216,20 +221,19 @@ mod tests {
     }
 
     #[test]
-    fn remus100_turns_at_the_rate_where_yaw_damping_balances_the_moment() {
-        // k_CA = 0 leaves no Munk moment: the yaw equation is m33 r' = tau_r - (N_r + N_rr |r|) r
-        // whatever u and v, so the steady rate solves N_rr r^2 + N_r r = tau_r.
+    fn remus100_settles_into_a_steady_turn_where_the_forces_balance() {
         let (tau_u, tau_r) = (20.0, 2.0);
-        let r_inf = (-REMUS.n_r + (REMUS.n_r * REMUS.n_r + 4.0 * REMUS.n_rr * tau_r).sqrt()) / (2.0 * REMUS.n_rr);
         let rudder = Forcing { tau: Vector3::new(tau_u, -1.25 * tau_r, tau_r), fc_gain: 0.0, f_earth: Vector3::zeros() };
         let x0 = State { eta: Vector3::zeros(), nu: Vector3::new(1.5, 0.0, 0.0) };
-        let x = run_hull(&REMUS, &rudder, x0, 120.0, 0.01);
-        assert!((x.nu[2] - r_inf).abs() < 1e-9, "r = {} vs {r_inf}", x.nu[2]);
-        // Steady sway: 0 = -m u r - Y_v|v| |v| v + Y_taur tau_r (C_RB only, Y_v = 0), and surge:
-        // 0 = m v r - X_u|u| |u| u + tau_u.
+        let x = run_hull(&REMUS, &rudder, x0, 200.0, 0.01);
+        // k_CA = 0 and X_u = Y_v = 0, so the balance is, written out with the cross-flow [0, Y, N]:
+        // surge 0 = m v r - X_u|u| |u| u + tau_u, sway 0 = -m u r + Y + Y_taur tau_r,
+        // yaw 0 = -N_r r + N + tau_r (no Munk moment).
         let (u, v, r) = (x.nu[0], x.nu[1], x.nu[2]);
-        assert!((-REMUS.m * u * r - REMUS.y_vv * v.abs() * v - 1.25 * tau_r).abs() < 1e-8);
+        let cf = REMUS.cross_flow(&x.nu);
         assert!((REMUS.m * v * r - REMUS.x_uu * u.abs() * u + tau_u).abs() < 1e-8);
+        assert!((-REMUS.m * u * r + cf[1] - 1.25 * tau_r).abs() < 1e-8);
+        assert!((-REMUS.n_r * r + cf[2] + tau_r).abs() < 1e-8);
         // The turn is to starboard; both the centripetal term and the rudder push sway to port.
         assert!(r > 0.0 && v < 0.0 && u > 0.0);
         println!("REMUS 100 steady turn, tau = [{tau_u}, {}, {tau_r}]: u {u:.4} m/s, v {v:.4} m/s, r {r:.4} rad/s, radius {:.2} m", -1.25 * tau_r, u.hypot(v) / r);
@@ -242,9 +246,10 @@ mod tests {
         let with_munk = Hydrodynamics { k_ca: 1.0, ..REMUS };
         let x = State { eta: Vector3::zeros(), nu: Vector3::new(2.0, 0.1, 0.0) };
         let r_dot = |p: &Hydrodynamics| xdot(p, &x, &Vector3::zeros(), &Vector3::zeros()).nu[2];
-        assert_eq!(r_dot(&REMUS), 0.0);
+        // Without it a pure sideslip makes no yaw moment (the strips are symmetric fore and aft).
+        assert!(r_dot(&REMUS).abs() < 1e-12, "{}", r_dot(&REMUS));
         let want = (with_munk.m11() - with_munk.m22()) * 2.0 * 0.1 / with_munk.m33();
-        assert!((r_dot(&with_munk) - want).abs() < 1e-15 && want < 0.0);
+        assert!((r_dot(&with_munk) - want).abs() < 1e-12 && want < 0.0);
     }
 
     #[test]
