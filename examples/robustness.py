@@ -293,14 +293,15 @@ def meets_targets(s: dict) -> dict:
 
 def table(result: dict) -> str:
     rows = ["| preset | draws | diverged | median RMS (m) | p95 RMS (m) | max RMS (m) | max abs tau_u (N), all / after 5 s "
-            "| max abs tau_r (N.m), all / after 5 s | time with abs tau_r >= limit after 30 s: mean / worst draw | wall time (s) |",
-            "|---|---|---|---|---|---|---|---|---|---|"]
+            "| max abs tau_r (N.m), all / after 5 s | time with abs tau_r >= limit after 30 s: mean / worst draw | wall time (s) "
+            "| CPU per run (ms), median |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, preset in result["presets"].items():
         s = summary(preset)
         rows.append(f"| {name} | {s['draws']} | {s['diverged']} | {s['median']:.4f} | {s['p95']:.4f} | {s['max']:.4f} "
                     f"| {s['max_tau_u']:.0f} / {s['max_tau_u_after_5']:.0f} | {s['max_tau_r']:.0f} / {s['max_tau_r_after_5']:.0f} "
                     f"| {100 * s['at_limit_mean']:.2f} % / {100 * s['at_limit_max']:.2f} % (limit {s['tau_r_threshold']:.1f} N.m) "
-                    f"| {s['wall']:.1f} |")
+                    f"| {s['wall']:.1f} | {1e3 * np.median([r['cpu_s'] for r in preset['runs']]):.0f} |")
     return "\n".join(rows)
 
 
@@ -383,6 +384,16 @@ def cpu_line(result: dict) -> str:
             f"so other processes, dask's included, took {max(0.0, machine_cpu - runs_cpu):.0f} core-s")
 
 
+def sensitivity(result: dict, name: str) -> str:
+    """Spearman rank correlation of the RMS (diverged: infinite) with each parameter's factor."""
+    from scipy.stats import spearmanr
+    rms = [r["rms"] if not r["diverged"] else np.inf for r in result["presets"][name]["runs"]]
+    factors = np.asarray(result["factors"])
+    rho = [float(spearmanr(factors[:, j], rms).statistic) for j in range(factors.shape[1])]
+    order = np.argsort(np.abs(rho))[::-1]
+    return ", ".join(f"{result['params'][j][0]} {rho[j]:+.2f}" for j in order)
+
+
 def docs_block(result: dict, command: str, workers: str, total_wall: float) -> str:
     lines = [MARKERS[0], "",
              f"Command: `{command}`. Machine: {machine()}; {workers}.",
@@ -392,6 +403,8 @@ def docs_block(result: dict, command: str, workers: str, total_wall: float) -> s
              "", table(result), "",
              f"Total wall time of the campaign (every preset, the cluster's start not included): {total_wall:.1f} s; "
              f"{cpu_line(result)}.", "",
+             "Spearman rank correlation of the RMS with each factor, largest first: "
+             + "; ".join(f"{name}: {sensitivity(result, name)}" for name in result["presets"]) + ".", "",
              "FMU GUIDs: " + ", ".join(f"{m} `{g}`" for m, g in result["guids"].items()) + ".", ""]
     if "practical" in result["presets"]:
         checks = meets_targets(summary(result["presets"]["practical"]))
@@ -476,7 +489,9 @@ def main(argv=None) -> int:
     print(table(result))
     print(f"{workers}; total wall time {total:.1f} s; {cpu_line(result)}; figures {', '.join(map(str, figures))}")
     if a.write_docs:
-        command = "python examples/robustness.py " + " ".join(argv if argv is not None else sys.argv[1:])
+        python = pathlib.Path(sys.executable)
+        python = python.relative_to(REPO) if python.is_relative_to(REPO) else python.name
+        command = f"{python} examples/robustness.py " + " ".join(argv if argv is not None else sys.argv[1:])
         write_docs(docs_block(result, command.strip(), workers, total), figures)
     return 0
 
