@@ -63,7 +63,7 @@ def test_parameters_set_before_initialisation_take_effect(fmu):
 class Slave:
     """An FMU2Slave written out by hand: instantiate, set, initialise, step, read."""
 
-    def __init__(self, path, tmp, name, params=None, start=0.0):
+    def __init__(self, path, tmp, name, params=None, start=0.0, integers=None):
         self.md = read_model_description(path)
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         unzipdir = extract(path, unzipdir=str(tmp / name))
@@ -73,9 +73,15 @@ class Slave:
         self.fmu.setupExperiment(startTime=start)
         for k, v in (params or {}).items():
             self.fmu.setReal([self.vr[k]], [v])
+        for k, v in (integers or {}).items():
+            self.fmu.setInteger([self.vr[k]], [v])
         self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
         self.t = start
+
+    def fixes(self):
+        """x_fix, y_fix, t_fix and the Integer n_fix."""
+        return (*self.get("x_fix", "y_fix", "t_fix"), self.fmu.getInteger([self.vr["n_fix"]])[0])
 
     def step(self, h):
         self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=h)
@@ -177,35 +183,12 @@ def test_fixes_arrive_on_schedule_with_the_stated_noise(fmu):
     assert np.max(np.abs(res["x"] - x)) < 1e-9 and np.max(np.abs(res["y"] - y)) < 1e-9
 
 
-class FixSlave(Slave):
-    """A slave with Integer access, for fix_seed and n_fix."""
-
-    def __init__(self, path, tmp, name, reals=None, seed=None):
-        self.md = read_model_description(path)
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        unzipdir = extract(path, unzipdir=str(tmp / name))
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipdir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate()
-        self.fmu.setupExperiment(startTime=0.0)
-        for k, v in (reals or {}).items():
-            self.fmu.setReal([self.vr[k]], [v])
-        if seed is not None:
-            self.fmu.setInteger([self.vr["fix_seed"]], [seed])
-        self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
-        self.t = 0.0
-
-    def fixes(self):
-        return (*self.get("x_fix", "y_fix", "t_fix"), self.fmu.getInteger([self.vr["n_fix"]])[0])
-
-
 def test_fix_seed_and_n_fix_are_integers_end_to_end(fmu, tmp_path):
     md = read_model_description(fmu)
     types = {v.name: v.type for v in md.modelVariables}
     assert types["fix_seed"] == "Integer" and types["n_fix"] == "Integer"
-    a = FixSlave(fmu, tmp_path, "seed1", seed=1)
-    b = FixSlave(fmu, tmp_path, "seed7", seed=7)
+    a = Slave(fmu, tmp_path, "seed1", integers={"fix_seed": 1})
+    b = Slave(fmu, tmp_path, "seed7", integers={"fix_seed": 7})
     assert a.fmu.getInteger([a.vr["fix_seed"]]) == [1] and b.fmu.getInteger([b.vr["fix_seed"]]) == [7]
     for _ in range(100):
         a.step(0.1)
@@ -219,8 +202,8 @@ def test_fix_seed_and_n_fix_are_integers_end_to_end(fmu, tmp_path):
 
 def test_fixes_do_not_depend_on_the_step_nor_on_a_restored_state(fmu, tmp_path):
     params = {"fix_period": 0.3, "fix_latency": 0.45, "fix_dropout": 0.25, "fix_sigma": 2.0}
-    fine = FixSlave(fmu, tmp_path, "fine", params, seed=-3)
-    coarse = FixSlave(fmu, tmp_path, "coarse", params, seed=-3)
+    fine = Slave(fmu, tmp_path, "fine", params, integers={"fix_seed": -3})
+    coarse = Slave(fmu, tmp_path, "coarse", params, integers={"fix_seed": -3})
     for _ in range(3000):
         fine.step(0.01)
     for _ in range(12):

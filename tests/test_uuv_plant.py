@@ -147,26 +147,35 @@ def test_model_description_defaults_are_table_1_and_the_paper_start(fmu):
     assert all(u.dependencies == [] for u in outputs), "no output has direct feed-through"
 
 
-def test_fmu_matches_solve_ivp_through_a_manoeuvre(fmu):
-    h, n, scale = 0.1, 1000, 1.1
-    plant = Plant(*fmu, scale=scale)
+def against_solve_ivp(plant, inputs_at, h, n, scale=1.0, fc_gain=1.0, **hull):
+    """Steps `plant` n times by h with inputs_at(t) and, beside it, solve_ivp on each interval;
+    returns the largest difference of every output and the reference's states."""
     s = np.array(PAPER_START)
     worst = dict.fromkeys(STATE + TAU_D, 0.0)
+    states = []
     for k in range(n):
         t = k * h
-        inputs = manoeuvre(t)
+        inputs = inputs_at(t)
         plant.set(**inputs)
         plant.step(h)
         f_earth = [inputs["F_x"], inputs["F_y"], inputs["M_z"]]
-        rhs = reference_rhs(scale, inputs["tau_u"], inputs["tau_r"], 1.0, f_earth)
+        rhs = reference_rhs(scale, inputs["tau_u"], inputs["tau_r"], fc_gain, f_earth, **hull)
         sol = solve_ivp(rhs, (t, t + h), s, method="DOP853", rtol=1e-10, atol=1e-12)
         assert sol.success, sol.message
         s = sol.y[:, -1]
+        states.append(s)
         got = plant.get(STATE + TAU_D)
-        want = np.concatenate([s, tau_d(t + h, s[2], 1.0, f_earth)])
+        want = np.concatenate([s, tau_d(t + h, s[2], fc_gain, f_earth)])
         for name, g, w in zip(STATE + TAU_D, got, want):
             worst[name] = max(worst[name], abs(g - w))
     plant.close()
+    return worst, np.array(states)
+
+
+def test_fmu_matches_solve_ivp_through_a_manoeuvre(fmu):
+    scale = 1.1
+    worst, states = against_solve_ivp(Plant(*fmu, scale=scale), manoeuvre, 0.1, 1000, scale=scale)
+    s = states[-1]
     print("max |FMU - solve_ivp| over 100 s:", {k: f"{v:.1e}" for k, v in worst.items()})
     assert max(worst["x"], worst["y"]) < 1e-6
     assert max(worst[n] for n in ["psi", "u", "v", "r"]) < 1e-6
@@ -320,32 +329,14 @@ def remus_manoeuvre(t):
 
 def test_remus100_matches_solve_ivp_through_a_manoeuvre(fmu):
     hull, rest = remus100_plant()
-    h, n = 0.1, 1000
     plant = Plant(*fmu, name="remus", **hull, **rest)
-    s = np.array(PAPER_START)
-    worst = dict.fromkeys(STATE + TAU_D, 0.0)
-    psi_range = [0.0, 0.0]
-    for k in range(n):
-        t = k * h
-        inputs = remus_manoeuvre(t)
-        plant.set(**inputs)
-        plant.step(h)
-        f_earth = [inputs["F_x"], inputs["F_y"], inputs["M_z"]]
-        rhs = reference_rhs(1.0, inputs["tau_u"], inputs["tau_r"], rest["fc_gain"], f_earth,
-                            hull=hull, k_CA=rest["k_CA"], Y_taur=rest["Y_taur"], CF_k=rest["CF_k"], CF_L=rest["CF_L"])
-        sol = solve_ivp(rhs, (t, t + h), s, method="DOP853", rtol=1e-10, atol=1e-12)
-        assert sol.success, sol.message
-        s = sol.y[:, -1]
-        got = plant.get(STATE + TAU_D)
-        want = np.concatenate([s, tau_d(t + h, s[2], rest["fc_gain"], f_earth)])
-        for name, g, w in zip(STATE + TAU_D, got, want):
-            worst[name] = max(worst[name], abs(g - w))
-        psi_range = [min(psi_range[0], s[2]), max(psi_range[1], s[2])]
-    plant.close()
+    extra = {k: rest[k] for k in ["k_CA", "Y_taur", "CF_k", "CF_L"]}
+    worst, states = against_solve_ivp(plant, remus_manoeuvre, 0.1, 1000, fc_gain=rest["fc_gain"], hull=hull, **extra)
     print("REMUS 100, max |FMU - solve_ivp| over 100 s:", {k: f"{v:.1e}" for k, v in worst.items()})
     assert max(worst.values()) < 1e-6
     # It manoeuvres: the heading swings over more than a radian, the vehicle covers ground.
-    assert psi_range[1] - psi_range[0] > 1.0 and math.hypot(s[0] - 20.0, s[1]) > 50.0
+    psi, s = states[:, 2], states[-1]
+    assert psi.max() - psi.min() > 1.0 and math.hypot(s[0] - 20.0, s[1]) > 50.0
 
 
 def test_remus100_terminal_speed_and_steady_turn(fmu):
