@@ -3,7 +3,6 @@
 //! dist/fmi3/<Model>.fmu; keeps modelDescription/fmi3/<Model>.xml.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use uuv_fmi::fmi3::{Fmi3Fmu, FMUS};
 
@@ -33,16 +32,7 @@ pub fn write_descriptions(root: &Path) -> Result<(), String> {
 
 /// Builds the FMI 3.0 cdylibs for the host; returns each one's path, in the order of [`FMUS`].
 pub fn build(root: &Path, release: &Path) -> Result<Vec<PathBuf>, String> {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let mut cmd = Command::new(cargo);
-    cmd.current_dir(root).args(["build", "--release"]);
-    for fmu in FMUS {
-        cmd.args(["-p", fmu.crate_name]);
-    }
-    let status = cmd.status().map_err(|e| format!("cannot run cargo: {e}"))?;
-    if !status.success() {
-        return Err("cargo build of the FMI 3.0 binaries failed".into());
-    }
+    crate::cargo_build(root, FMUS.iter().map(|fmu| fmu.crate_name), "the FMI 3.0 binaries")?;
     Ok(FMUS.iter().map(|fmu| release.join(format!("lib{}.so", fmu.crate_name))).collect())
 }
 

@@ -51,17 +51,23 @@ fn write_descriptions(root: &Path) -> Result<(), String> {
 }
 
 fn build(root: &Path) -> Result<PathBuf, String> {
+    cargo_build(root, FMUS.iter().map(|fmu| fmu.crate_name), "the FMU binaries")?;
+    Ok(target_dir(root).join("release"))
+}
+
+/// `cargo build --release -p <crate>...` in the workspace (`what` names them in an error).
+fn cargo_build<'a>(root: &Path, crates: impl Iterator<Item = &'a str>, what: &str) -> Result<(), String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut cmd = Command::new(cargo);
     cmd.current_dir(root).args(["build", "--release"]);
-    for fmu in FMUS {
-        cmd.args(["-p", fmu.crate_name]);
+    for name in crates {
+        cmd.args(["-p", name]);
     }
     let status = cmd.status().map_err(|e| format!("cannot run cargo: {e}"))?;
     if !status.success() {
-        return Err("cargo build of the FMU binaries failed".into());
+        return Err(format!("cargo build of {what} failed"));
     }
-    Ok(target_dir(root).join("release"))
+    Ok(())
 }
 
 fn target_dir(root: &Path) -> PathBuf {

@@ -322,6 +322,37 @@ fn check_vrs<M: Model>(vrs: &[u32], ty: VarType, set: bool, phase: Phase) -> Res
     Ok(())
 }
 
+/// The checks every get and set makes before fmi-export sees it: `None` when there is nothing
+/// to do (nValueReferences = 0), else the value references, each known, of type `ty`, and (for
+/// a set) settable now.
+///
+/// # Safety
+/// `vrs` points to `vrs.1` elements (or is null).
+#[allow(clippy::too_many_arguments)]
+unsafe fn checked_vrs<'a, M: Model>(
+    inst: &Instance<M>,
+    call: &str,
+    ty: VarType,
+    set: bool,
+    (vrs, nvr): (*const u32, usize),
+    values_null: bool,
+    nvalues: usize,
+) -> Result<Option<&'a [u32]>, Status> {
+    if nvr == 0 {
+        return Ok(None);
+    }
+    if vrs.is_null() || values_null {
+        return Err(inst.error(call, "valueReferences or values is null"));
+    }
+    if nvalues != nvr {
+        return Err(inst.error(call, &format!("nValues = {nvalues} but nValueReferences = {nvr} (every variable is a scalar)")));
+    }
+    let vrs = std::slice::from_raw_parts(vrs, nvr);
+    let phase = inst.phase().map_err(|_| ERROR)?;
+    check_vrs::<M>(vrs, ty, set, phase).map_err(|why| inst.error(call, &why))?;
+    Ok(Some(vrs))
+}
+
 /// A get of Float64 (`to_f64` = identity), Int32 or Boolean.
 ///
 /// # Safety
@@ -338,20 +369,12 @@ pub unsafe fn get<M: Model, T: Copy + Default>(
     time: impl Fn(f64) -> T,
 ) -> Status {
     with_instance::<M>(ptr, call, |inst| {
-        if nvr == 0 {
-            return OK;
-        }
-        if vrs.is_null() || values.is_null() {
-            return inst.error(call, "valueReferences or values is null");
-        }
-        if nvalues != nvr {
-            return inst.error(call, &format!("nValues = {nvalues} but nValueReferences = {nvr} (every variable is a scalar)"));
-        }
-        let (vrs, out) = (std::slice::from_raw_parts(vrs, nvr), std::slice::from_raw_parts_mut(values, nvalues));
-        let Ok(phase) = inst.phase() else { return ERROR };
-        if let Err(why) = check_vrs::<M>(vrs, ty, false, phase) {
-            return inst.error(call, &why);
-        }
+        let vrs = match checked_vrs::<M>(inst, call, ty, false, (vrs, nvr), values.is_null(), nvalues) {
+            Ok(Some(vrs)) => vrs,
+            Ok(None) => return OK,
+            Err(s) => return s,
+        };
+        let out = std::slice::from_raw_parts_mut(values, nvalues);
         let r = read(&mut inst.inner, vrs, out);
         // fmi-export answers time from its context, which an FMU state restore cannot reach.
         if let Ok(core) = lock(&inst.core) {
@@ -382,20 +405,12 @@ pub unsafe fn set<M: Model, T: Copy>(
     write: impl Fn(&mut Inner<M>, &[u32], &[T]) -> Result<Fmi3Res, Fmi3Error>,
 ) -> Status {
     with_instance::<M>(ptr, call, |inst| {
-        if nvr == 0 {
-            return OK;
-        }
-        if vrs.is_null() || values.is_null() {
-            return inst.error(call, "valueReferences or values is null");
-        }
-        if nvalues != nvr {
-            return inst.error(call, &format!("nValues = {nvalues} but nValueReferences = {nvr} (every variable is a scalar)"));
-        }
-        let (vrs, vals) = (std::slice::from_raw_parts(vrs, nvr), std::slice::from_raw_parts(values, nvalues));
-        let Ok(phase) = inst.phase() else { return ERROR };
-        if let Err(why) = check_vrs::<M>(vrs, ty, true, phase) {
-            return inst.error(call, &why);
-        }
+        let vrs = match checked_vrs::<M>(inst, call, ty, true, (vrs, nvr), values.is_null(), nvalues) {
+            Ok(Some(vrs)) => vrs,
+            Ok(None) => return OK,
+            Err(s) => return s,
+        };
+        let vals = std::slice::from_raw_parts(values, nvalues);
         for (&vr, &x) in vrs.iter().zip(vals) {
             if let Err(why) = Fmi2Instance::<M>::check_value(&M::variables()[vr as usize - 1], as_f64(x)) {
                 return inst.error(call, &why);
