@@ -8,7 +8,13 @@
 //! cargo run --release --example cosim -- [--preset paper] [--set UNIT.NAME=VALUE]... [--stop 300]
 //!     [--step 0.01] [--dist DIR] [--csv PATH] [--quiet] [--profile]
 //!     [--metrics] [--diverge-at D] [--rms-window A,B] [--tau-r-limit X] [--envelope-bin S]
+//!     [--fixes]
 //! ```
+//!
+//! `--fixes` feeds the controller from MotherSubmarine's acoustic fixes: x_fix, y_fix in place
+//! of x_r, y_r and t_fix to its t_fix (with `--set controller.mode=1 --set
+//! controller.target_input=1`, the practical preset uses them; examples/scenarios.json's
+//! `"fixes": true`).
 //!
 //! UNIT is `target` (MotherSubmarine), `plant` (UuvPlant) or `controller` (UuvController); the
 //! value's type is the variable's declared one (Real, Integer, Boolean `true`/`false`). `--preset
@@ -48,6 +54,8 @@ const TARGET_OUTPUTS: [(&str, &str); 5] = [("x", "x_r"), ("y", "y_r"), ("psi", "
 const PLANT_OUTPUTS: [&str; 9] = ["x", "y", "psi", "u", "v", "r", "tau_d1", "tau_d2", "tau_d3"];
 const CONTROLLER_INPUTS: [&str; 9] = ["x_r", "y_r", "psi_r", "x", "y", "psi", "u", "v", "r"];
 const TAU: [&str; 2] = ["tau_u", "tau_r"];
+/// The submarine's acoustic fixes, with `--fixes` fed to the controller's x_r, y_r and t_fix.
+const FIX_OUTPUTS: [&str; 3] = ["x_fix", "y_fix", "t_fix"];
 
 /// The three units, in the order uuv_loop instantiates, initialises, steps and closes them.
 const TARGET: usize = 0;
@@ -89,6 +97,8 @@ struct Options {
     metrics: Option<Metrics>,
     /// A run whose UUV-submarine distance exceeds this (m) stops as diverged.
     diverge_at: Option<f64>,
+    /// `--fixes`: feed the controller from the submarine's acoustic fixes.
+    fixes: bool,
 }
 
 /// What `--metrics` computes.
@@ -109,6 +119,7 @@ fn parse_args(args: &[String]) -> Result<Options, String> {
         profile: false,
         metrics: None,
         diverge_at: None,
+        fixes: false,
     };
     let mut preset = false;
     let mut metrics = false;
@@ -135,6 +146,7 @@ fn parse_args(args: &[String]) -> Result<Options, String> {
             "--quiet" => o.quiet = true,
             "--profile" => o.profile = true,
             "--metrics" => metrics = true,
+            "--fixes" => o.fixes = true,
             "--diverge-at" => o.diverge_at = Some(number("--diverge-at", value("--diverge-at")?)?),
             "--rms-window" => {
                 let text = value("--rms-window")?;
@@ -311,6 +323,10 @@ fn run(o: &Options) -> Result<Run, String> {
         let mut y_t = [0.0; TARGET_OUTPUTS.len()];
         let mut y_p = [0.0; PLANT_OUTPUTS.len()];
         let mut u_c = [0.0; CONTROLLER_INPUTS.len()];
+        // --fixes: the controller gets the submarine's acoustic fixes in place of x_r, y_r,
+        // and their time stamp t_fix.
+        let vr_fix = if o.fixes { Some((units[TARGET].vrs(&FIX_OUTPUTS, None)?, units[CONTROLLER].vrs(&["t_fix"], Some(Causality::Input))?)) } else { None };
+        let mut fix = [0.0; FIX_OUTPUTS.len()];
         let exchange = |y_t: &[f64], y_p: &[f64], u_c: &mut [f64; 9]| {
             u_c[..3].copy_from_slice(&y_t[..3]);
             u_c[3..].copy_from_slice(&y_p[..6]);
@@ -321,6 +337,11 @@ fn run(o: &Options) -> Result<Run, String> {
         units[TARGET].read(&vr_target, &target_names, &mut y_t)?;
         units[PLANT].read(&vr_plant, &PLANT_OUTPUTS, &mut y_p)?;
         exchange(&y_t, &y_p, &mut u_c);
+        if let Some((vr_f, vr_t)) = &vr_fix {
+            units[TARGET].read(vr_f, &FIX_OUTPUTS, &mut fix)?;
+            u_c[..2].copy_from_slice(&fix[..2]);
+            units[CONTROLLER].write(vr_t, &fix[2..])?;
+        }
         units[CONTROLLER].write(&vr_ctrl_in, &u_c)?;
         for u in units.iter_mut() {
             u.instance.exit_initialization_mode().map_err(|e| u.fail("fmi2ExitInitializationMode", e))?;
@@ -356,6 +377,11 @@ fn run(o: &Options) -> Result<Run, String> {
                 }
             }
             exchange(y_t, y_p, &mut u_c);
+            if let Some((vr_f, vr_t)) = &vr_fix {
+                timed!(TARGET, 0, units[TARGET].read(vr_f, &FIX_OUTPUTS, &mut fix))?;
+                u_c[..2].copy_from_slice(&fix[..2]);
+                timed!(CONTROLLER, 0, units[CONTROLLER].write(vr_t, &fix[2..]))?;
+            }
             timed!(CONTROLLER, 0, units[CONTROLLER].write(&vr_ctrl_in, &u_c))?;
             timed!(CONTROLLER, 0, units[CONTROLLER].read(&vr_ctrl, &ctrl_outputs, y_c))?;
             timed!(PLANT, 0, units[PLANT].write(&vr_tau, &y_c[..2]))?;

@@ -117,6 +117,9 @@ class Scenario:
     plant: dict = dataclasses.field(default_factory=dict)
     controller: dict = dataclasses.field(default_factory=dict)
     description: str = ""
+    # True: the controller gets the submarine's acoustic fixes (x_fix, y_fix, t_fix) in place
+    # of its true position (x_r, y_r from x_fix, y_fix; t_fix to t_fix); psi_r stays wired.
+    fixes: bool = False
 
 
 def load_scenarios(path=DEFAULT_SCENARIOS) -> dict[str, Scenario]:
@@ -399,13 +402,27 @@ def run(scenario: Scenario, dist=DEFAULT_DIST, master: str = "feedthrough") -> d
         read_ctrl = ctrl.reader(ctrl_outputs)
         write_ctrl = ctrl.writer(CONTROLLER_INPUTS)
         write_tau = plant.writer(["tau_u", "tau_r"])
+        if scenario.fixes:
+            if master != "feedthrough":
+                raise LoopError(f"scenario {scenario.name!r}: acoustic fixes need the feedthrough master")
+            read_fix = target.reader(["x_fix", "y_fix", "t_fix"])
+            write_fix = ctrl.writer(["t_fix"])
+
+        def target_for_controller(y_t):
+            # What the controller is told of the target: its true x, y, psi, or the fixes.
+            if not scenario.fixes:
+                return y_t[:3]
+            f = read_fix()
+            write_fix(f[2:])
+            return np.array([f[0], f[1], y_t[2]])
+
         steps = [(u, *u.do_step_function()) for u in units]
 
         # Initialisation: the controller's inputs, hence its initial guidance state, from the
         # submarine's and the plant's initial outputs.
         if master != "fmpy-ssp":
             y_t, y_p = read_target(), read_plant()
-            write_ctrl(np.concatenate([y_t[:3], y_p[:6]]))
+            write_ctrl(np.concatenate([target_for_controller(y_t), y_p[:6]]))
         for unit in units:
             unit.exit_initialization()
 
@@ -414,7 +431,7 @@ def run(scenario: Scenario, dist=DEFAULT_DIST, master: str = "feedthrough") -> d
             y_t = read_target()
             y_p = read_plant()
             if master == "feedthrough":
-                write_ctrl(np.concatenate([y_t[:3], y_p[:6]]))
+                write_ctrl(np.concatenate([target_for_controller(y_t), y_p[:6]]))
                 y_c = read_ctrl()
                 write_tau(y_c[:2])
             else:

@@ -67,6 +67,10 @@ pub struct PracticalGains {
     /// How the target arrives: false, a sample of its position at every communication point
     /// (no time stamps); true, time-stamped fixes (`Sample::t_fix`, negative before the first).
     pub fixes: bool,
+    /// With fixes: the time (s) over which the jump of the estimate at a new fix is blended
+    /// in (0: none). The estimate itself is unchanged; the reference the vehicle follows
+    /// moves from the old prediction to the new one linearly, so no fix kicks the heading.
+    pub t_blend: f64,
     pub estimator: EstimatorTuning,
 }
 
@@ -90,6 +94,7 @@ impl Default for PracticalGains {
             tau_u_max: 8000.0,
             tau_r_max: 2100.0,
             fixes: false,
+            t_blend: 0.0,
             estimator: EstimatorTuning { q: 1e-4, fix_sigma: 0.5, r_psd: 1e-6, v_sd: 3.0, a_sd: 0.3 },
         }
     }
@@ -114,7 +119,7 @@ impl PracticalGains {
             self.estimator.v_sd,
             self.estimator.a_sd,
         ];
-        let non_negative = [self.k_i, self.w_i_max, self.gamma_u, self.b_u_max, self.gamma_r, self.b_r_max];
+        let non_negative = [self.t_blend, self.k_i, self.w_i_max, self.gamma_u, self.b_u_max, self.gamma_r, self.b_r_max];
         positive.iter().all(|g| g.is_finite() && *g > 0.0) && non_negative.iter().all(|g| g.is_finite() && *g >= 0.0)
     }
 }
@@ -146,18 +151,40 @@ pub struct PracticalState {
     pub b_r: f64,
     /// beta_f: the low-passed sideslip that psi_d compensates (rad).
     pub beta_f: f64,
+    /// The jump of the estimate at the newest fix still being blended in: at t_jump the old
+    /// reference minus the new estimate, in position, velocity and acceleration. The reference
+    /// is the estimate plus alpha(s) times that difference propagated to t (s = (t - t_jump) /
+    /// t_blend, alpha the smoothstep from 1 to 0).
+    pub jump: [Vector2<f64>; 3],
+    pub t_jump: f64,
 }
 
 impl PracticalState {
     pub const START: PracticalState =
-        PracticalState { estimator: Estimator::EMPTY, zeta: Vector2::new(0.0, 0.0), b_u: 0.0, b_r: 0.0, beta_f: 0.0 };
+        PracticalState { estimator: Estimator::EMPTY, zeta: Vector2::new(0.0, 0.0), b_u: 0.0, b_r: 0.0, beta_f: 0.0,
+        jump: [Vector2::new(0.0, 0.0); 3],
+        t_jump: 0.0,
+    };
 
-    pub const LEN: usize = Estimator::LEN + 5;
+    pub const LEN: usize = Estimator::LEN + 12;
 
     pub fn to_array(&self) -> [f64; Self::LEN] {
         let mut out = [0.0; Self::LEN];
         out[..Estimator::LEN].copy_from_slice(&self.estimator.to_array());
-        out[Estimator::LEN..].copy_from_slice(&[self.zeta[0], self.zeta[1], self.b_u, self.b_r, self.beta_f]);
+        out[Estimator::LEN..].copy_from_slice(&[
+            self.zeta[0],
+            self.zeta[1],
+            self.b_u,
+            self.b_r,
+            self.beta_f,
+            self.jump[0][0],
+            self.jump[0][1],
+            self.jump[1][0],
+            self.jump[1][1],
+            self.jump[2][0],
+            self.jump[2][1],
+            self.t_jump,
+        ]);
         out
     }
 
@@ -171,13 +198,16 @@ impl PracticalState {
             b_u: v[n + 2],
             b_r: v[n + 3],
             beta_f: v[n + 4],
+            jump: [Vector2::new(v[n + 5], v[n + 6]), Vector2::new(v[n + 7], v[n + 8]), Vector2::new(v[n + 9], v[n + 10])],
+            t_jump: v[n + 11],
         }
     }
 
     fn is_finite(&self) -> bool {
         self.estimator.is_finite()
             && self.zeta.iter().all(|v| v.is_finite())
-            && [self.b_u, self.b_r, self.beta_f].iter().all(|v| v.is_finite())
+            && [self.b_u, self.b_r, self.beta_f, self.t_jump].iter().all(|v| v.is_finite())
+            && self.jump.iter().all(|j| j.iter().all(|v| v.is_finite()))
     }
 }
 
@@ -268,6 +298,25 @@ impl Practical {
         &self.gains
     }
 
+    /// Adds to `target` (the estimate at `t`) what is left at `t` of the newest jump: the
+    /// reference. alpha(s) = 1 - 3 s^2 + 2 s^3 (s = (t - t_jump) / t_blend in [0, 1]) has zero
+    /// slope at both ends, so the reference's velocity has no step either.
+    fn blend(&self, state: &PracticalState, t: f64, target: &mut TargetEstimate) {
+        let tb = self.gains.t_blend;
+        let tau = t - state.t_jump;
+        let s = tau / tb;
+        if !(self.gains.fixes && tb > 0.0 && (0.0..1.0).contains(&s)) {
+            return;
+        }
+        let [dp, dv, da] = state.jump;
+        let (d_p, d_v) = (dp + dv * tau + da * (0.5 * tau * tau), dv + da * tau);
+        let alpha = 1.0 - s * s * (3.0 - 2.0 * s);
+        let alpha_dot = -6.0 * s * (1.0 - s) / tb;
+        target.p += d_p * alpha;
+        target.v += d_v * alpha + d_p * alpha_dot;
+        target.a += da * alpha;
+    }
+
     /// The estimator with the sample of time `t` used (see [`super::estimator`]).
     pub fn use_sample(&self, est: &Estimator, sample: &Sample, t: f64) -> Estimator {
         let tune = &self.gains.estimator;
@@ -297,8 +346,16 @@ impl Practical {
         }
         let (g, p) = (&self.gains, &self.model);
         let estimator = self.use_sample(&state.estimator, sample, t);
-        let state_now = PracticalState { estimator, ..*state };
-        let Some(target) = estimator.at(t) else {
+        let mut state_now = PracticalState { estimator, ..*state };
+        if g.fixes && g.t_blend > 0.0 && estimator != state.estimator {
+            // A new fix: what is left of the last jump plus this one, blended in from now.
+            if let (Some(mut old), Some(new)) = (state.estimator.at(t), estimator.at(t)) {
+                self.blend(state, t, &mut old);
+                state_now.jump = [old.p - new.p, old.v - new.v, old.a - new.a];
+                state_now.t_jump = t;
+            }
+        }
+        let Some(mut target) = estimator.at(t) else {
             // No fix yet: nothing to track, no force.
             return Ok(PracticalOutput {
                 tau_u: 0.0,
@@ -311,6 +368,7 @@ impl Practical {
                 beta: None,
             });
         };
+        self.blend(&state_now, t, &mut target);
         let (u, v, r) = (sample.nu[0], sample.nu[1], sample.nu[2]);
         let psi = sample.eta[2];
         let (sp, cp) = psi.sin_cos();
@@ -353,9 +411,13 @@ impl Practical {
         let r_e = r - r_d;
 
         // Backstepping through the nominal model (eq. (23), (31) with the paper's terms) plus
-        // the integral compensation, then the actuator limits.
-        let tau_u_raw = p.m11() * (u_d_dot - g.k_u * u_e) - p.m22() * v * r + p.d11(u) * u + state.b_u;
-        let tau_r_raw = p.m33() * (r_d_dot - g.k_r * r_e) - (p.m11() - p.m22()) * u * v + p.d33(r) * r + state.b_r;
+        // the integral compensation, then the actuator limits. Unlike eq. (34), the damping is
+        // compensated at the desired speeds, d11(u_d) u_d and d33(r_d) r_d, not the measured
+        // ones: a feed-forward. With d11(u) u the model's damping is fed back, and where the
+        // plant has less (a lighter hull) its slope d(d11 u)/du = X_u + 2 X_uu |u| outgrows
+        // k_u m11 and the speed runs away (measured: the REMUS 100 hull, at 3 m/s).
+        let tau_u_raw = p.m11() * (u_d_dot - g.k_u * u_e) - p.m22() * v * r + p.d11(u_d) * u_d + state.b_u;
+        let tau_r_raw = p.m33() * (r_d_dot - g.k_r * r_e) - (p.m11() - p.m22()) * u * v + p.d33(r_d) * r_d + state.b_r;
         let tau_u = tau_u_raw.clamp(-g.tau_u_max, g.tau_u_max);
         let tau_r = tau_r_raw.clamp(-g.tau_r_max, g.tau_r_max);
         let saturated = tau_u_raw.abs() > g.tau_u_max || tau_r_raw.abs() > g.tau_r_max;

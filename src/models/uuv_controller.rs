@@ -129,6 +129,7 @@ variables! {
         q_jerk = Variable::real("Practical preset: target estimator, density q of the white jerk of its constant-acceleration model").parameter(1e-4).unit("m2/s5").min(0.0),
         fix_sigma = Variable::real("Practical preset: target estimator, standard deviation of a fix per axis (target_input = 1)").parameter(0.5).unit("m").min(0.0),
         r_psd = Variable::real("Practical preset: target estimator, noise density of the samples (target_input = 0): variance r_psd / h per sample").parameter(1e-6).unit("m2.s").min(0.0),
+        t_blend = Variable::real("Practical preset with fixes: the jump of the estimate at a new fix is blended into the reference over t_blend (0: none; measured not to help at 1 Hz, docs/uuv-controller.md)").parameter(0.0).unit("s").min(0.0),
         t_fix = Variable::real("Acoustic fixes (practical preset, target_input = 1): the time at which the fix x_r, y_r was measured; negative before the first fix").input(-1.0).unit("s"),
         x_dot_hat = Variable::real("Diagnostic (practical preset): estimated target velocity x_r'").output().unit("m/s").depends_on(TARGET),
         y_dot_hat = Variable::real("Diagnostic (practical preset): estimated target velocity y_r'").output().unit("m/s").depends_on(TARGET),
@@ -193,6 +194,7 @@ fn practical_gains(v: &Values) -> PracticalGains {
         tau_u_max: g(V::tau_u_max),
         tau_r_max: g(V::tau_r_max),
         fixes: v.get_int(V::target_input.idx()) == 1,
+        t_blend: g(V::t_blend),
         estimator: EstimatorTuning { q: g(V::q_jerk), fix_sigma: g(V::fix_sigma), r_psd: g(V::r_psd), v_sd: 3.0, a_sd: 0.3 },
     }
 }
