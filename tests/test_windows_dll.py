@@ -202,13 +202,15 @@ def wine(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def harness(tmp_path_factory):
-    """tests/windows/fmi<N>_run.c compiled with MinGW against fmpy's copy of the official headers."""
+    """tests/windows/fmi_run.c compiled with MinGW for each FMI version, against fmpy's copy of
+    the official headers."""
     out = tmp_path_factory.mktemp("harness")
     built = {}
     for version in PLATFORMS:
         exe = out / f"fmi{version[0]}_run.exe"
-        src = REPO / "tests" / "windows" / f"fmi{version[0]}_run.c"
-        cmd = ["x86_64-w64-mingw32-gcc", "-O2", "-Wall", "-Wextra", "-Werror", "-std=c99", f"-I{HEADERS}", "-o", exe, src]
+        src = REPO / "tests" / "windows" / "fmi_run.c"
+        cmd = ["x86_64-w64-mingw32-gcc", "-O2", "-Wall", "-Wextra", "-Werror", "-std=c99", f"-DFMI_VERSION={version[0]}"]
+        cmd += [f"-I{HEADERS}", "-o", exe, src]
         subprocess.run(list(map(str, cmd)), check=True)
         built[version] = exe
     return built
