@@ -157,6 +157,8 @@ uuv_fmi::export_fmi3!(Probe);
 extern "C" {
     fn fmi3GetVersion() -> *const c_char;
     fn fmi3GetFloat64(i: b::fmi3Instance, vr: *const u32, nvr: usize, v: *mut f64, nv: usize) -> Status;
+    fn fmi3EnterEventMode(i: b::fmi3Instance) -> Status;
+    fn fmi3GetFloat32(i: b::fmi3Instance, vr: *const u32, nvr: usize, v: *mut f32, nv: usize) -> Status;
 }
 
 unsafe extern "C" fn collect(env: b::fmi3InstanceEnvironment, status: Status, category: b::fmi3String, message: b::fmi3String) {
@@ -269,6 +271,16 @@ fn bad_arguments_are_errors_with_messages() {
     assert_eq!(unsafe { abi::terminate::<Probe>(p.ptr) }, OK);
     assert_eq!(p.step(0.0, 0.1).0, ERROR);
     assert!(p.last().contains("Terminated"), "{}", p.last());
+}
+
+#[test]
+fn undeclared_capabilities_and_types_are_errors_that_say_why() {
+    let p = Inst::new();
+    assert_eq!(unsafe { fmi3EnterEventMode(p.ptr) }, ERROR);
+    assert!(p.last().contains("hasEventMode"), "{}", p.last());
+    let mut v = [0.0f32];
+    assert_eq!(unsafe { fmi3GetFloat32(p.ptr, [V::k.vr() + 1].as_ptr(), 1, v.as_mut_ptr(), 1) }, ERROR);
+    assert!(p.last().contains("k, a Float64"), "{}", p.last());
 }
 
 #[test]

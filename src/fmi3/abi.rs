@@ -6,8 +6,7 @@
 //!
 //! [`crate::export_fmi3!`] instantiates them for one model in a cdylib.
 
-use std::ffi::{c_char, c_void, CStr};
-use std::os::raw::c_uint;
+use std::ffi::{c_char, CStr};
 use std::sync::{Arc, Mutex};
 
 use fmi::fmi3::{binding, CoSimulation, Common, Fmi3Error, Fmi3Res, Fmi3Status};
@@ -194,6 +193,17 @@ pub unsafe fn instantiate<M: Model>(
             std::ptr::null_mut()
         }
     }
+}
+
+/// fmi3InstantiateModelExchange and fmi3InstantiateScheduledExecution: NULL, with a message.
+///
+/// # Safety
+/// `log` is null or the importer's logger.
+pub unsafe fn refuse_instantiate(env: binding::fmi3InstanceEnvironment, log: binding::fmi3LogMessageCallback, call: &str, why: &str) -> binding::fmi3Instance {
+    if let (Some(cb), Ok(msg)) = (log, std::ffi::CString::new(format!("{call}: {why}"))) {
+        let _ = guarded(|| cb(env, ERROR, c"logStatusError".as_ptr(), msg.as_ptr()));
+    }
+    std::ptr::null_mut()
 }
 
 /// # Safety
@@ -666,12 +676,9 @@ pub unsafe fn deserialize_fmu_state<M: Model>(ptr: binding::fmi3Instance, bytes:
 pub mod reexport {
     pub use fmi::fmi3::binding;
     pub use fmi::fmi3::GetSet;
+    pub use fmi_export::paste;
 }
 
-#[doc(hidden)]
-pub type CUInt = c_uint;
-#[doc(hidden)]
-pub type CVoid = c_void;
 
 /// Exports the FMI 3.0 Co-Simulation functions for one model from a cdylib crate.
 #[macro_export]
@@ -751,22 +758,25 @@ macro_rules! export_fmi3 {
                 abi::get::<M, bool>(i, "fmi3GetBoolean", VarType::Boolean, vr, nvr, v, nv, |x, r, o| x.get_boolean(r, o), |_| false)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetBoolean(i: b::fmi3Instance, vr: *const u32, nvr: usize, v: *const u8, nv: usize) -> Status {
-                abi::set::<M, u8>(i, "fmi3SetBoolean", VarType::Boolean, vr, nvr, v, nv, |x| (x != 0) as u8 as f64, |x, r, s| {
+            pub unsafe extern "C" fn fmi3SetBoolean(i: b::fmi3Instance, vr: *const u32, nvr: usize, v: *const bool, nv: usize) -> Status {
+                // Read as bytes: a byte other than 0 or 1 from C is not undefined behaviour then.
+                abi::set::<M, u8>(i, "fmi3SetBoolean", VarType::Boolean, vr, nvr, v as *const u8, nv, |x| (x != 0) as u8 as f64, |x, r, s| {
                     x.set_boolean(r, &s.iter().map(|&b| b != 0).collect::<Vec<bool>>())
                 })
             }
 
             $crate::export_fmi3!(@no_such_type
-                fmi3GetFloat32 fmi3SetFloat32 fmi3GetInt8 fmi3SetInt8 fmi3GetUInt8 fmi3SetUInt8
-                fmi3GetInt16 fmi3SetInt16 fmi3GetUInt16 fmi3SetUInt16 fmi3GetUInt32 fmi3SetUInt32
-                fmi3GetInt64 fmi3SetInt64 fmi3GetUInt64 fmi3SetUInt64 fmi3GetString fmi3SetString);
+                fmi3GetFloat32 *mut f32; fmi3SetFloat32 *const f32; fmi3GetInt8 *mut i8; fmi3SetInt8 *const i8;
+                fmi3GetUInt8 *mut u8; fmi3SetUInt8 *const u8; fmi3GetInt16 *mut i16; fmi3SetInt16 *const i16;
+                fmi3GetUInt16 *mut u16; fmi3SetUInt16 *const u16; fmi3GetUInt32 *mut u32; fmi3SetUInt32 *const u32;
+                fmi3GetInt64 *mut i64; fmi3SetInt64 *const i64; fmi3GetUInt64 *mut u64; fmi3SetUInt64 *const u64;
+                fmi3GetString *mut b::fmi3String; fmi3SetString *const b::fmi3String);
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetBinary(i: b::fmi3Instance, vr: *const u32, nvr: usize, _s: *mut usize, _v: *mut *const u8, _nv: usize) -> Status {
+            pub unsafe extern "C" fn fmi3GetBinary(i: b::fmi3Instance, vr: *const u32, nvr: usize, _s: *mut usize, _v: *mut b::fmi3Binary, _nv: usize) -> Status {
                 abi::no_such_type::<M>(i, "fmi3GetBinary", vr, nvr)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetBinary(i: b::fmi3Instance, vr: *const u32, nvr: usize, _s: *const usize, _v: *const *const u8, _nv: usize) -> Status {
+            pub unsafe extern "C" fn fmi3SetBinary(i: b::fmi3Instance, vr: *const u32, nvr: usize, _s: *const usize, _v: *const b::fmi3Binary, _nv: usize) -> Status {
                 abi::no_such_type::<M>(i, "fmi3SetBinary", vr, nvr)
             }
 
@@ -795,63 +805,101 @@ macro_rules! export_fmi3 {
                 abi::deserialize_fmu_state::<M>(i, bytes, n, s)
             }
 
+            const NO_EVENT_MODE: &str = "this FMU has no Event Mode (hasEventMode=\"false\")";
+            const NO_CLOCKS: &str = "this FMU has no clocks";
+            const NO_CONFIGURATION: &str = "this FMU has no structural parameters (no Configuration Mode)";
+            const ME_ONLY: &str = "Model Exchange only; this FMU is Co-Simulation only";
+            const IN_STRUCTURE: &str = "not provided: the dependencies are in the model description's ModelStructure";
             $crate::export_fmi3!(@not_provided
-                fmi3EnterEventMode "this FMU has no Event Mode (hasEventMode=\"false\")";
-                fmi3EnterConfigurationMode "this FMU has no structural parameters";
-                fmi3ExitConfigurationMode "this FMU has no structural parameters";
-                fmi3EvaluateDiscreteStates "this FMU has no Event Mode (hasEventMode=\"false\")";
-                fmi3UpdateDiscreteStates "this FMU has no Event Mode (hasEventMode=\"false\")";
-                fmi3GetClock "this FMU has no clocks";
-                fmi3SetClock "this FMU has no clocks";
-                fmi3GetIntervalDecimal "this FMU has no clocks";
-                fmi3GetIntervalFraction "this FMU has no clocks";
-                fmi3GetShiftDecimal "this FMU has no clocks";
-                fmi3GetShiftFraction "this FMU has no clocks";
-                fmi3SetIntervalDecimal "this FMU has no clocks";
-                fmi3SetIntervalFraction "this FMU has no clocks";
-                fmi3SetShiftDecimal "this FMU has no clocks";
-                fmi3SetShiftFraction "this FMU has no clocks";
-                fmi3GetNumberOfVariableDependencies "not provided: the dependencies are in the model description's ModelStructure";
-                fmi3GetVariableDependencies "not provided: the dependencies are in the model description's ModelStructure";
-                fmi3GetDirectionalDerivative "providesDirectionalDerivatives=\"false\"";
-                fmi3GetAdjointDerivative "providesAdjointDerivatives=\"false\"";
-                fmi3GetOutputDerivatives "maxOutputDerivativeOrder=\"0\"";
-                fmi3EnterContinuousTimeMode "Model Exchange only; this FMU is Co-Simulation only";
-                fmi3CompletedIntegratorStep "Model Exchange only; this FMU is Co-Simulation only";
-                fmi3SetTime "Model Exchange only; this FMU is Co-Simulation only";
-                fmi3SetContinuousStates "Model Exchange only; this FMU is Co-Simulation only";
-                fmi3GetContinuousStateDerivatives "Model Exchange only; this FMU is Co-Simulation only";
-                fmi3GetEventIndicators "Model Exchange only; this FMU is Co-Simulation only";
-                fmi3GetContinuousStates "Model Exchange only; this FMU is Co-Simulation only";
-                fmi3GetNominalsOfContinuousStates "Model Exchange only; this FMU is Co-Simulation only";
-                fmi3GetNumberOfEventIndicators "Model Exchange only; this FMU is Co-Simulation only";
-                fmi3GetNumberOfContinuousStates "Model Exchange only; this FMU is Co-Simulation only";
-                fmi3ActivateModelPartition "Scheduled Execution only; this FMU is Co-Simulation only");
+                fmi3EnterEventMode() NO_EVENT_MODE;
+                fmi3EnterConfigurationMode() NO_CONFIGURATION;
+                fmi3ExitConfigurationMode() NO_CONFIGURATION;
+                fmi3EvaluateDiscreteStates() NO_EVENT_MODE;
+                fmi3UpdateDiscreteStates(_a: *mut bool, _b: *mut bool, _c: *mut bool, _d: *mut bool, _e: *mut bool, _f: *mut f64) NO_EVENT_MODE;
+                fmi3GetClock(_v: *const u32, _n: usize, _c: *mut b::fmi3Clock) NO_CLOCKS;
+                fmi3SetClock(_v: *const u32, _n: usize, _c: *const b::fmi3Clock) NO_CLOCKS;
+                fmi3GetIntervalDecimal(_v: *const u32, _n: usize, _i: *mut f64, _q: *mut b::fmi3IntervalQualifier) NO_CLOCKS;
+                fmi3GetIntervalFraction(_v: *const u32, _n: usize, _c: *mut u64, _r: *mut u64, _q: *mut b::fmi3IntervalQualifier) NO_CLOCKS;
+                fmi3GetShiftDecimal(_v: *const u32, _n: usize, _s: *mut f64) NO_CLOCKS;
+                fmi3GetShiftFraction(_v: *const u32, _n: usize, _c: *mut u64, _r: *mut u64) NO_CLOCKS;
+                fmi3SetIntervalDecimal(_v: *const u32, _n: usize, _i: *const f64) NO_CLOCKS;
+                fmi3SetIntervalFraction(_v: *const u32, _n: usize, _c: *const u64, _r: *const u64) NO_CLOCKS;
+                fmi3SetShiftDecimal(_v: *const u32, _n: usize, _s: *const f64) NO_CLOCKS;
+                fmi3SetShiftFraction(_v: *const u32, _n: usize, _c: *const u64, _r: *const u64) NO_CLOCKS;
+                fmi3GetNumberOfVariableDependencies(_v: u32, _n: *mut usize) IN_STRUCTURE;
+                fmi3GetVariableDependencies(_d: u32, _e: *mut usize, _i: *mut u32, _x: *mut usize, _k: *mut b::fmi3DependencyKind, _n: usize) IN_STRUCTURE;
+                fmi3GetDirectionalDerivative(_u: *const u32, _nu: usize, _k: *const u32, _nk: usize, _s: *const f64, _ns: usize, _o: *mut f64, _no: usize)
+                    "providesDirectionalDerivatives=\"false\"";
+                fmi3GetAdjointDerivative(_u: *const u32, _nu: usize, _k: *const u32, _nk: usize, _s: *const f64, _ns: usize, _o: *mut f64, _no: usize)
+                    "providesAdjointDerivatives=\"false\"";
+                fmi3GetOutputDerivatives(_v: *const u32, _n: usize, _o: *const i32, _x: *mut f64, _nx: usize) "maxOutputDerivativeOrder=\"0\"";
+                fmi3EnterContinuousTimeMode() ME_ONLY;
+                fmi3CompletedIntegratorStep(_n: bool, _e: *mut bool, _t: *mut bool) ME_ONLY;
+                fmi3SetTime(_t: f64) ME_ONLY;
+                fmi3SetContinuousStates(_x: *const f64, _n: usize) ME_ONLY;
+                fmi3GetContinuousStateDerivatives(_x: *mut f64, _n: usize) ME_ONLY;
+                fmi3GetEventIndicators(_x: *mut f64, _n: usize) ME_ONLY;
+                fmi3GetContinuousStates(_x: *mut f64, _n: usize) ME_ONLY;
+                fmi3GetNominalsOfContinuousStates(_x: *mut f64, _n: usize) ME_ONLY;
+                fmi3GetNumberOfEventIndicators(_n: *mut usize) ME_ONLY;
+                fmi3GetNumberOfContinuousStates(_n: *mut usize) ME_ONLY;
+                fmi3ActivateModelPartition(_c: u32, _t: f64) "Scheduled Execution only; this FMU is Co-Simulation only");
 
-            // Other interface types: no instance (the callbacks differ, so nothing is logged).
+            // Other interface types: no instance, and a message through the logger given.
             #[no_mangle]
-            pub extern "C" fn fmi3InstantiateModelExchange() -> b::fmi3Instance {
-                ::std::ptr::null_mut()
+            pub unsafe extern "C" fn fmi3InstantiateModelExchange(
+                _name: b::fmi3String, _token: b::fmi3String, _res: b::fmi3String, _visible: bool, _logging_on: bool,
+                env: b::fmi3InstanceEnvironment, log: b::fmi3LogMessageCallback,
+            ) -> b::fmi3Instance {
+                abi::refuse_instantiate(env, log, "fmi3InstantiateModelExchange", "this FMU is Co-Simulation only")
             }
             #[no_mangle]
-            pub extern "C" fn fmi3InstantiateScheduledExecution() -> b::fmi3Instance {
-                ::std::ptr::null_mut()
+            pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
+                _name: b::fmi3String, _token: b::fmi3String, _res: b::fmi3String, _visible: bool, _logging_on: bool,
+                env: b::fmi3InstanceEnvironment, log: b::fmi3LogMessageCallback,
+                _clock_update: b::fmi3ClockUpdateCallback, _lock: b::fmi3LockPreemptionCallback, _unlock: b::fmi3UnlockPreemptionCallback,
+            ) -> b::fmi3Instance {
+                abi::refuse_instantiate(env, log, "fmi3InstantiateScheduledExecution", "this FMU is Co-Simulation only")
             }
+
+            // Every entry point has the type of the official header's typedef (fmi-sys's
+            // bindgen output of fmi3FunctionTypes.h): checked when the cdylib compiles.
+            $crate::export_fmi3!(@typed
+                fmi3GetVersion fmi3SetDebugLogging fmi3InstantiateModelExchange fmi3InstantiateCoSimulation
+                fmi3InstantiateScheduledExecution fmi3FreeInstance fmi3EnterInitializationMode fmi3ExitInitializationMode
+                fmi3EnterEventMode fmi3Terminate fmi3Reset fmi3GetFloat32 fmi3GetFloat64 fmi3GetInt8 fmi3GetUInt8
+                fmi3GetInt16 fmi3GetUInt16 fmi3GetInt32 fmi3GetUInt32 fmi3GetInt64 fmi3GetUInt64 fmi3GetBoolean
+                fmi3GetString fmi3GetBinary fmi3GetClock fmi3SetFloat32 fmi3SetFloat64 fmi3SetInt8 fmi3SetUInt8
+                fmi3SetInt16 fmi3SetUInt16 fmi3SetInt32 fmi3SetUInt32 fmi3SetInt64 fmi3SetUInt64 fmi3SetBoolean
+                fmi3SetString fmi3SetBinary fmi3SetClock fmi3GetNumberOfVariableDependencies fmi3GetVariableDependencies
+                fmi3GetFMUState fmi3SetFMUState fmi3FreeFMUState fmi3SerializedFMUStateSize fmi3SerializeFMUState
+                fmi3DeserializeFMUState fmi3GetDirectionalDerivative fmi3GetAdjointDerivative fmi3EnterConfigurationMode
+                fmi3ExitConfigurationMode fmi3GetIntervalDecimal fmi3GetIntervalFraction fmi3GetShiftDecimal
+                fmi3GetShiftFraction fmi3SetIntervalDecimal fmi3SetIntervalFraction fmi3SetShiftDecimal
+                fmi3SetShiftFraction fmi3EvaluateDiscreteStates fmi3UpdateDiscreteStates fmi3EnterContinuousTimeMode
+                fmi3CompletedIntegratorStep fmi3SetTime fmi3SetContinuousStates fmi3GetContinuousStateDerivatives
+                fmi3GetEventIndicators fmi3GetContinuousStates fmi3GetNominalsOfContinuousStates
+                fmi3GetNumberOfEventIndicators fmi3GetNumberOfContinuousStates fmi3EnterStepMode
+                fmi3GetOutputDerivatives fmi3DoStep fmi3ActivateModelPartition);
         };
     };
-    (@no_such_type $($name:ident)*) => {
+    (@typed $($name:ident)*) => {
+        $crate::fmi3::abi::reexport::paste::paste! {
+            $( const _: b::[<$name TYPE>] = Some($name); )*
+        }
+    };
+    (@no_such_type $($name:ident $ptr:ty);*) => {
         $(
             #[no_mangle]
-            pub unsafe extern "C" fn $name(i: b::fmi3Instance, vr: *const u32, nvr: usize, _v: *mut $crate::fmi3::abi::CVoid, _nv: usize) -> Status {
+            pub unsafe extern "C" fn $name(i: b::fmi3Instance, vr: *const u32, nvr: usize, _v: $ptr, _nv: usize) -> Status {
                 abi::no_such_type::<M>(i, stringify!($name), vr, nvr)
             }
         )*
     };
-    // The C signatures differ; none of the arguments after the instance is read.
-    (@not_provided $($name:ident $why:literal);*) => {
+    (@not_provided $($name:ident ($($arg:ident: $ty:ty),*) $why:expr);*) => {
         $(
             #[no_mangle]
-            pub unsafe extern "C" fn $name(i: b::fmi3Instance) -> Status {
+            pub unsafe extern "C" fn $name(i: b::fmi3Instance, $($arg: $ty),*) -> Status {
                 abi::not_provided::<M>(i, stringify!($name), $why)
             }
         )*
