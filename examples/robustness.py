@@ -224,6 +224,18 @@ def busy_cpu_seconds() -> float:
     return (sum(fields) - fields[3] - fields[4]) / os.sysconf("SC_CLK_TCK")
 
 
+def own_cpu_seconds() -> float:
+    """This process's CPU time (user + system); on a worker, the worker's own, not its runs'."""
+    import resource
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def dask_cpu_seconds(client) -> float:
+    """CPU time of the client's process (with a LocalCluster, the scheduler's too) and of every worker process."""
+    return own_cpu_seconds() + sum(client.run(own_cpu_seconds).values())
+
+
 def snapshot(cosim, dist, out: pathlib.Path) -> tuple[pathlib.Path, pathlib.Path]:
     """Copies the master and the FMUs to OUT/robustness-bin/, so a rebuild of dist/ during the
     campaign cannot mix FMUs; every draw runs the same files."""
@@ -252,12 +264,13 @@ def campaign(client, cosim, dist, presets, draws: int, *, seed: int = SEED, stop
         settings = preset_controller(name, controller_md)
         threshold = tau_r_threshold(settings, controller_md)
         common = base_args(scenario, settings, stop, plant_h_max, threshold)
-        t0, busy0 = time.perf_counter(), busy_cpu_seconds()
+        t0, busy0, dask0 = time.perf_counter(), busy_cpu_seconds(), dask_cpu_seconds(client)
         futures = client.map(run_one, [where[0]] * draws, [where[1]] * draws,
                              [common + draw_args(params, row) for row in factors], pure=False)
         runs = client.gather(futures)
         result["presets"][name] = {"controller": settings, "tau_r_threshold": threshold, "runs": runs,
                                    "wall": time.perf_counter() - t0, "machine_cpu_s": busy_cpu_seconds() - busy0,
+                                   "dask_cpu_s": dask_cpu_seconds(client) - dask0,
                                    "runs_cpu_s": sum(r["cpu_s"] for r in runs)}
     return result
 
@@ -378,10 +391,12 @@ def cpu_line(result: dict) -> str:
     runs_cpu = sum(p["runs_cpu_s"] for p in presets)
     machine_cpu = sum(p["machine_cpu_s"] for p in presets)
     wall = sum(p["wall"] for p in presets)
+    dask_cpu = sum(p["dask_cpu_s"] for p in presets)
     n = sum(len(p["runs"]) for p in presets)
-    return (f"the {n} master runs took {runs_cpu:.0f} core-s of CPU ({1e3 * runs_cpu / n:.0f} ms each); the machine was busy "
-            f"{machine_cpu:.0f} core-s over the presets' {wall:.0f} s of wall time ({os.cpu_count()} cores: {os.cpu_count() * wall:.0f} core-s), "
-            f"so other processes, dask's included, took {max(0.0, machine_cpu - runs_cpu):.0f} core-s")
+    return (f"the {n} master runs took {runs_cpu:.0f} core-s of CPU ({1e3 * runs_cpu / n:.0f} ms each), dask (client, scheduler, "
+            f"workers) {dask_cpu:.0f} core-s; the machine was busy {machine_cpu:.0f} core-s over the presets' {wall:.0f} s of wall "
+            f"time ({os.cpu_count()} cores: {os.cpu_count() * wall:.0f} core-s), so other jobs took "
+            f"{max(0.0, machine_cpu - runs_cpu - dask_cpu):.0f} core-s")
 
 
 def sensitivity(result: dict, name: str) -> str:
