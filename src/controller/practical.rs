@@ -526,6 +526,68 @@ mod tests {
         assert!(out.tau_r.abs() < 1e-2 && out.signals.psi_d.abs() < 1e-6);
     }
 
+    /// A target on a straight line at constant velocity, its estimator converged on it.
+    fn converged(c: &Practical, v_t: Vector2<f64>, t_end: f64) -> PracticalState {
+        let mut state = PracticalState::START;
+        let tune = &c.gains.estimator;
+        let mut t = t_end - 20.0;
+        while t <= t_end + 1e-9 {
+            state.estimator = state.estimator.with_fix(tune, t, v_t * t, 1e-10);
+            t += 0.01;
+        }
+        state
+    }
+
+    #[test]
+    fn the_integrators_and_the_filter_advance_exactly_whatever_the_step() {
+        // The vehicle at rest beside a target passing at constant velocity: e(t) is linear, so
+        // zeta (advanced along e + e' s) must be the exact integral of e for any split of the
+        // interval; beta_f and b_u, whose inputs change within the interval, nearly so.
+        let c = Practical::new(PracticalGains::default(), NominalModel::TABLE_1).unwrap();
+        let v_t = Vector2::new(0.5, 0.2);
+        let t0 = 30.0;
+        let start = converged(&c, v_t, t0);
+        let p = v_t * t0 + Vector2::new(0.3, -0.4);
+        let run = |h: f64, n: usize| {
+            let mut state = start;
+            for k in 0..n {
+                let t = t0 + k as f64 * h;
+                let sample = Sample { z: v_t * t, t_fix: -1.0, eta: Vector3::new(p[0], p[1], 0.3), nu: Vector3::zeros() };
+                let out = c.evaluate(&sample, &state, t).unwrap();
+                assert!(out.signals.integrate_zeta);
+                state = c.advance(&out, h);
+            }
+            state
+        };
+        let (a, b, fine) = (run(0.1, 20), run(0.01, 200), run(0.001, 2000));
+        // The exact integral of e(t) = p - v_t t over [t0, t0 + 2].
+        let exact = (p - v_t * t0) * 2.0 - v_t * 2.0;
+        for s in [&a, &b, &fine] {
+            assert!((s.zeta - exact).norm() < 1e-6, "{} vs {exact}", s.zeta);
+        }
+        assert!((a.beta_f - fine.beta_f).abs() < 1e-3 * fine.beta_f.abs().max(1e-6), "{} vs {}", a.beta_f, fine.beta_f);
+        // The surge integrator integrates the held u_e: the same total over the two splits.
+        assert!((a.b_u - fine.b_u).abs() < 0.02 * fine.b_u.abs().max(1.0), "{} vs {}", a.b_u, fine.b_u);
+    }
+
+    #[test]
+    fn the_sideslip_filter_is_the_exact_exponential() {
+        let c = Practical::new(PracticalGains::default(), NominalModel::TABLE_1).unwrap();
+        let state = converged(&c, Vector2::new(1.5, 0.0), 30.0);
+        let sample = Sample { z: Vector2::new(45.0, 0.0), t_fix: -1.0, eta: Vector3::new(45.0, 0.0, 0.0), nu: Vector3::new(1.5, 0.3, 0.0) };
+        let out = c.evaluate(&sample, &state, 30.0).unwrap();
+        let beta = out.beta.unwrap();
+        let once = c.advance(&out, 0.1).beta_f;
+        // Ten steps of 0.01 with the same held input: the same value.
+        let mut s = out;
+        for _ in 0..10 {
+            s.state = c.advance(&s, 0.01);
+        }
+        let t_beta = c.gains.t_beta;
+        assert!((once - beta * (1.0 - (-0.1 / t_beta).exp())).abs() < 1e-15);
+        assert!((s.state.beta_f - once).abs() < 1e-15, "{} vs {once}", s.state.beta_f);
+    }
+
     #[test]
     fn no_fix_no_force_and_bad_input_refused() {
         let c = Practical::new(PracticalGains::default(), NominalModel::TABLE_1).unwrap();
