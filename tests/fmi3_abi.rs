@@ -168,6 +168,8 @@ unsafe extern "C" fn collect(env: b::fmi3InstanceEnvironment, status: Status, ca
 
 struct Inst {
     ptr: b::fmi3Instance,
+    /// Boxed: the logger's instanceEnvironment points at it, so it must not move with `Inst`.
+    #[allow(clippy::box_collection)]
     log: Box<Vec<(Status, String, String)>>,
 }
 
@@ -189,7 +191,7 @@ impl Inst {
         inst
     }
     fn set_mode(&self, mode: i32) -> Status {
-        unsafe { abi::set::<Probe, i32>(self.ptr, "fmi3SetInt32", VarType::Integer, [V::mode.vr() + 1].as_ptr(), 1, [mode].as_ptr(), 1, |x| x as f64, |i, r, s| fmi::fmi3::GetSet::set_int32(i, r, s)) }
+        unsafe { abi::set::<Probe, i32>(self.ptr, "fmi3SetInt32", VarType::Integer, [V::mode.vr() + 1].as_ptr(), 1, [mode].as_ptr(), 1, |x| x as f64, fmi::fmi3::GetSet::set_int32) }
     }
     fn step(&self, t: f64, h: f64) -> (Status, f64) {
         let (mut ev, mut term, mut early, mut last) = (false, false, false, -1.0);

@@ -367,6 +367,7 @@ unsafe fn checked_vrs<'a, M: Model>(
 ///
 /// # Safety
 /// `vrs` and `values` point to `nvr` and `nvalues` elements (or are null with zero).
+#[allow(clippy::too_many_arguments)]
 pub unsafe fn get<M: Model, T: Copy + Default>(
     ptr: binding::fmi3Instance,
     call: &str,
@@ -818,16 +819,16 @@ macro_rules! export_fmi3 {
                 fmi3UpdateDiscreteStates(_a: *mut bool, _b: *mut bool, _c: *mut bool, _d: *mut bool, _e: *mut bool, _f: *mut f64) NO_EVENT_MODE;
                 fmi3GetClock(_v: *const u32, _n: usize, _c: *mut b::fmi3Clock) NO_CLOCKS;
                 fmi3SetClock(_v: *const u32, _n: usize, _c: *const b::fmi3Clock) NO_CLOCKS;
-                fmi3GetIntervalDecimal(_v: *const u32, _n: usize, _i: *mut f64, _q: *mut b::fmi3IntervalQualifier) NO_CLOCKS;
+                fmi3GetIntervalDecimal(_v: *const u32, _n: usize, _iv: *mut f64, _q: *mut b::fmi3IntervalQualifier) NO_CLOCKS;
                 fmi3GetIntervalFraction(_v: *const u32, _n: usize, _c: *mut u64, _r: *mut u64, _q: *mut b::fmi3IntervalQualifier) NO_CLOCKS;
                 fmi3GetShiftDecimal(_v: *const u32, _n: usize, _s: *mut f64) NO_CLOCKS;
                 fmi3GetShiftFraction(_v: *const u32, _n: usize, _c: *mut u64, _r: *mut u64) NO_CLOCKS;
-                fmi3SetIntervalDecimal(_v: *const u32, _n: usize, _i: *const f64) NO_CLOCKS;
+                fmi3SetIntervalDecimal(_v: *const u32, _n: usize, _iv: *const f64) NO_CLOCKS;
                 fmi3SetIntervalFraction(_v: *const u32, _n: usize, _c: *const u64, _r: *const u64) NO_CLOCKS;
                 fmi3SetShiftDecimal(_v: *const u32, _n: usize, _s: *const f64) NO_CLOCKS;
                 fmi3SetShiftFraction(_v: *const u32, _n: usize, _c: *const u64, _r: *const u64) NO_CLOCKS;
                 fmi3GetNumberOfVariableDependencies(_v: u32, _n: *mut usize) IN_STRUCTURE;
-                fmi3GetVariableDependencies(_d: u32, _e: *mut usize, _i: *mut u32, _x: *mut usize, _k: *mut b::fmi3DependencyKind, _n: usize) IN_STRUCTURE;
+                fmi3GetVariableDependencies(_d: u32, _e: *mut usize, _ind: *mut u32, _x: *mut usize, _k: *mut b::fmi3DependencyKind, _n: usize) IN_STRUCTURE;
                 fmi3GetDirectionalDerivative(_u: *const u32, _nu: usize, _k: *const u32, _nk: usize, _s: *const f64, _ns: usize, _o: *mut f64, _no: usize)
                     "providesDirectionalDerivatives=\"false\"";
                 fmi3GetAdjointDerivative(_u: *const u32, _nu: usize, _k: *const u32, _nk: usize, _s: *const f64, _ns: usize, _o: *mut f64, _no: usize)
