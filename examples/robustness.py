@@ -1,8 +1,9 @@
 """Robustness campaign (issue 7): Monte Carlo over the plant's mass and damping parameters, on dask.
 
 Each draw multiplies every mass, inertia and damping parameter of UuvPlant by its own factor
-U[0.7, 1.3] (numpy Generator, seed SEED, so a campaign is reproducible and its first n draws
-are the draws of an n-draw campaign), on Table 1 (the plant's scale = 1, not the paper's 1.1:
+U[0.7, 1.3] (one numpy Generator per parameter, seeded with SEED and its name, so a campaign
+is reproducible, its first n draws are the draws of an n-draw campaign, and a parameter added
+to the plant leaves the others' draws as they were), on Table 1 (the plant's scale = 1, not the paper's 1.1:
 the factors are the model error, centred on the controller's nominal model). The uncertain
 parameters are read from UuvPlant's modelDescription, not listed by hand: every Real
 parameter whose unit is a mass, an inertia or a damping coefficient, i.e. whose base unit has
@@ -96,9 +97,12 @@ def uncertain_parameters(plant_md) -> list[tuple[str, float]]:
     return chosen
 
 
-def draw_factors(n_draws: int, n_params: int, seed: int = SEED) -> np.ndarray:
-    """(n_draws, n_params) independent factors U[0.7, 1.3], row by row from one Generator."""
-    return np.random.default_rng(seed).uniform(*FACTOR_RANGE, size=(n_draws, n_params))
+def draw_factors(n_draws: int, names: list[str], seed: int = SEED) -> np.ndarray:
+    """(n_draws, len(names)) independent factors U[0.7, 1.3]: each parameter's column is the start
+    of its own stream, a Generator seeded with (seed, the name's bytes), so a parameter's draws do
+    not change when another parameter joins the list, nor with the number of draws."""
+    columns = [np.random.default_rng([seed, *name.encode()]).uniform(*FACTOR_RANGE, size=n_draws) for name in names]
+    return np.column_stack(columns) if columns else np.empty((n_draws, 0))
 
 
 def preset_controller(name: str, controller_md) -> dict:
@@ -255,7 +259,7 @@ def campaign(client, cosim, dist, presets, draws: int, *, seed: int = SEED, stop
     stop = scenario.stop_time if stop is None else stop
     params = uncertain_parameters(model_description(dist, "UuvPlant"))
     controller_md = model_description(dist, "UuvController")
-    factors = draw_factors(draws, len(params), seed)
+    factors = draw_factors(draws, [n for n, _ in params], seed)
     where = (None, None) if uploaded else (str(pathlib.Path(cosim).resolve()), str(dist))
     guids = {m: model_description(dist, m).guid for m in ("MotherSubmarine", "UuvPlant", "UuvController")}
     result = {"seed": seed, "guids": guids, "stop": stop, "step": scenario.step, "plant_h_max": plant_h_max, "params": params,

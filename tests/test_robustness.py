@@ -77,13 +77,16 @@ def test_uncertain_parameters_are_the_plants_masses_and_dampings(dist):
 
 
 def test_draws_are_seeded_and_prefix_stable():
-    a = robustness.draw_factors(DRAWS, 11)
+    a = robustness.draw_factors(DRAWS, TABLE_1)
     assert a.shape == (DRAWS, 11) and a.min() >= 0.7 and a.max() <= 1.3
-    assert np.array_equal(a, robustness.draw_factors(DRAWS, 11, robustness.SEED))
-    assert np.array_equal(a, robustness.draw_factors(1000, 11)[:DRAWS]), "a small campaign is the start of the full one"
-    assert not np.array_equal(a, robustness.draw_factors(DRAWS, 11, robustness.SEED + 1))
-    big = robustness.draw_factors(1000, 11)
+    assert np.array_equal(a, robustness.draw_factors(DRAWS, TABLE_1, robustness.SEED))
+    assert np.array_equal(a, robustness.draw_factors(1000, TABLE_1)[:DRAWS]), "a small campaign is the start of the full one"
+    assert not np.array_equal(a, robustness.draw_factors(DRAWS, TABLE_1, robustness.SEED + 1))
+    more = robustness.draw_factors(DRAWS, TABLE_1[:5] + ["a_new_term"] + TABLE_1[5:])
+    assert np.array_equal(np.delete(more, 5, axis=1), a), "a new parameter leaves the others' draws as they were"
+    big = robustness.draw_factors(1000, TABLE_1)
     assert abs(big.mean() - 1.0) < 0.01 and big.min() < 0.71 and big.max() > 1.29
+    assert np.abs(np.corrcoef(big, rowvar=False) - np.eye(11)).max() < 0.15, "the columns are independent streams"
 
 
 def test_small_campaign_completes_with_the_same_draws_for_every_preset(small):
@@ -141,7 +144,7 @@ def test_metrics_are_those_of_the_recorded_run(cosim, dist, tmp_path):
     params = robustness.uncertain_parameters(robustness.model_description(dist, "UuvPlant"))
     scenario = robustness.uuv_loop.load_scenarios()[robustness.SCENARIO]
     args = robustness.base_args(scenario, {}, STOP, robustness.PLANT_H_MAX, 100.0)
-    args += robustness.draw_args(params, robustness.draw_factors(1, len(params))[0])
+    args += robustness.draw_args(params, robustness.draw_factors(1, [n for n, _ in params])[0])
     csv = tmp_path / "run.csv"
     out = run_master(cosim, dist, *args, "--csv", str(csv))
     assert out.returncode == 0, out.stderr
