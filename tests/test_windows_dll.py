@@ -170,8 +170,8 @@ def test_dll_imports_only_system_dlls(fmu):
 
 # --- The DLLs run: under Wine, a C harness cross-compiled with MinGW (tests/windows/) loads each DLL
 # with LoadLibrary, takes STEPS steps and prints the outputs, which must be those of the Linux
-# binary through fmpy after the same steps. Not bit for bit: the DLL's libm is Wine's msvcrt, not
-# glibc's.
+# binary through fmpy after the same steps, within 1e-9 rather than to the bit (they agree to the
+# bit under Wine 8.0, but on Windows the DLL's libm is Microsoft's msvcrt, not glibc's).
 STEPS = 200
 
 
