@@ -68,7 +68,9 @@ def test_tau_depends_directly_on_the_inputs(dist_dir, tmp_path):
     assert tau1[0] - tau0[0] == pytest.approx(-109.0, abs=2.0)
     md = c.md
     deps = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs}
-    assert deps["tau_u"] == set(INPUTS) and deps["tau_r"] == set(INPUTS)
+    # Every input, t_fix included (the acoustic fixes' time stamp, used by the practical preset).
+    every = set(INPUTS) | {"t_fix"}
+    assert deps["tau_u"] == every and deps["tau_r"] == every
     assert deps["x_v"] == set() and deps["theta_1_norm"] == set()
 
 
