@@ -71,7 +71,9 @@ def test_tau_depends_directly_on_the_inputs(dist_dir, tmp_path):
     # Every input, t_fix included (the acoustic fixes' time stamp, used by the practical preset).
     every = set(INPUTS) | {"t_fix"}
     assert deps["tau_u"] == every and deps["tau_r"] == every
-    assert deps["x_v"] == set() and deps["theta_1_norm"] == set()
+    # x_v: the guidance state in the paper's preset, the target estimate (which uses the
+    # current sample) in the practical one; the weights' norm is state only.
+    assert deps["x_v"] == {"x_r", "y_r", "psi_r", "t_fix"} and deps["theta_1_norm"] == set()
 
 
 def test_a_nan_target_is_refused_and_the_instance_goes_on(dist_dir, tmp_path):
