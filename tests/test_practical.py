@@ -115,3 +115,65 @@ def test_the_paper_preset_stays_the_default(dist_dir):
     # mode = 0 is the declared start value: the paper's reproduction is what a user gets.
     md = uuv_loop._Unit(dist_dir / "UuvController.fmu", "UuvController").vars
     assert md["mode"].start in ("0", 0)
+
+
+def _controller(dist_dir, tmp_path, mode=1, target_input=0):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    from conftest import fmu_file
+
+    path = str(fmu_file(dist_dir, "UuvController"))
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path, unzipdir=str(tmp_path / "c")),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="c")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.setInteger([vr["mode"], vr["target_input"]], [mode, target_input])
+    fmu.exitInitializationMode()
+    return fmu, vr
+
+
+INPUTS = ["x_r", "y_r", "psi_r", "x", "y", "psi", "u", "v", "r", "t_fix"]
+
+
+def _drive(fmu, vr, k0, n, h=0.01):
+    """n steps from t = k0 h with a target moving north-east and a vehicle beside it; the forces."""
+    out = []
+    for k in range(k0, k0 + n):
+        t = k * h
+        fmu.setReal([vr[i] for i in INPUTS], [1.5 * t, 1.0 * t, 0.6, 1.5 * t + 2.0, 1.0 * t - 1.0, 0.5, 1.7, 0.05, 0.01, -1.0])
+        out.append(fmu.getReal([vr["tau_u"], vr["tau_r"], vr["x_dot_hat"]]))
+        fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+    return np.array(out)
+
+
+def test_the_practical_state_round_trips_through_fmpy(dist_dir, tmp_path):
+    fmu, vr = _controller(dist_dir, tmp_path)
+    _drive(fmu, vr, 0, 100)
+    saved = fmu.serializeFMUstate(fmu.getFMUstate())
+    first = _drive(fmu, vr, 100, 100)
+    state = fmu.deSerializeFMUstate(saved)
+    fmu.setFMUstate(state)
+    again = _drive(fmu, vr, 100, 100)
+    assert np.array_equal(first, again)
+    # The estimator has found the target's velocity (1.5 m/s north) from the samples alone.
+    assert abs(again[-1, 2] - 1.5) < 1e-3
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+def test_a_nan_sample_is_refused_in_the_practical_preset(dist_dir, tmp_path):
+    from fmpy.fmi1 import FMICallException
+
+    fmu, vr = _controller(dist_dir, tmp_path, target_input=1)
+    _drive(fmu, vr, 0, 10)
+    with pytest.raises(FMICallException):
+        fmu.setReal([vr["t_fix"]], [float("nan")])
+    # The instance goes on: the refused value changed nothing.
+    after = _drive(fmu, vr, 10, 5)
+    assert np.all(np.isfinite(after))
+    fmu.terminate()
+    fmu.freeInstance()
