@@ -55,7 +55,7 @@ REPO = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "examples"))
 import uuv_loop  # noqa: E402
 
-SEED = 20150707  # the paper's publication month, a fixed and documented seed
+SEED = 20150707  # fixed and documented: the paper's year, volume and issue, 2015, 7(7)
 FACTOR_RANGE = (0.7, 1.3)
 SCENARIO = "paper"
 DIVERGE_AT = 50.0  # m: the UUV 50 m from the submarine has lost it (it starts 20 m away)

@@ -22,11 +22,10 @@ STOP = 100.0
 TABLE_1 = ["m", "I_z", "X_udot", "Y_vdot", "N_rdot", "X_u", "X_uu", "Y_v", "Y_vv", "N_r", "N_rr"]
 
 
-def practical_bounds(stop: float) -> dict:
-    """What the practical preset must meet on a campaign of runs of `stop` s: the issue's targets
-    (median RMS <= 0.05 m, p95 <= 0.5 m, |tau_r| at its limit < 1 % of the time after 30 s, no
-    divergence), on the window [stop/3, stop]; the lead may tighten them for the short run."""
-    return {"diverged": 0, "median": 0.05, "p95": 0.5, "at_limit_max": 0.01}
+# What the practical preset must meet on the small campaign: the issue's targets (no divergence,
+# median RMS <= 0.05 m, p95 <= 0.5 m, |tau_r| at its limit < 1 % of the time after 30 s in every
+# draw), here on the short run's window [stop/3, stop]; the lead may tighten them.
+PRACTICAL_BOUNDS = {"diverged": 0, "median": 0.05, "p95": 0.5, "at_limit_max": 0.01}
 
 
 @pytest.fixture(scope="module")
@@ -128,7 +127,7 @@ def test_practical_preset_meets_its_bounds(small):
     if "practical" not in small["presets"]:
         pytest.skip("UuvController.fmu has no parameter 'mode' yet: the practical preset (mode = 1) cannot run")
     s = robustness.summary(small["presets"]["practical"])
-    bounds = practical_bounds(STOP)
+    bounds = PRACTICAL_BOUNDS
     assert s["diverged"] <= bounds["diverged"], s
     assert s["median"] <= bounds["median"], s
     assert s["p95"] <= bounds["p95"], s
