@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="UuvController" guid="{9f223c5e-7a5a-ce34-e14a-b589fa6137c7}" description="The tracking controller of Xu, Wang, Zhang (2015): virtual guidance from the mother submarine's position and heading only, backstepping for the underactuated UUV, RBF compensation of model error and disturbance" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="UuvController" guid="{075261d1-c484-a711-85c9-9f5bf62e1c26}" description="The tracking controller of Xu, Wang, Zhang (2015): virtual guidance from the mother submarine's position and heading only, backstepping for the underactuated UUV, RBF compensation of model error and disturbance" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="UuvController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -255,7 +255,7 @@
     <ScalarVariable name="y_e" valueReference="59" description="Diagnostic: body-frame error y_e, eq. (12)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="psi_e" valueReference="60" description="Diagnostic: heading error psi_e = psi - psi_v, eq. (12)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="psi_e" valueReference="60" description="Diagnostic: heading error psi_e = psi - psi_v, eq. (12) (practical preset: psi - psi_d)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
     <ScalarVariable name="u_e" valueReference="61" description="Diagnostic: surge speed error u_e = u - u_d, eq. (19)" causality="output" variability="continuous" initial="calculated">
@@ -276,7 +276,7 @@
     <ScalarVariable name="u_d_dot" valueReference="66" description="Diagnostic: u_d' as used in tau_u" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="r_d_dot" valueReference="67" description="Diagnostic: r_d' as used in tau_r (filtered)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="r_d_dot" valueReference="67" description="Diagnostic: r_d' as used in tau_r (paper: filtered; practical preset: -k_psi (r - psi_d'))" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
     <ScalarVariable name="f_hat_1" valueReference="68" description="Diagnostic: RBF estimate f1^ = theta_1^T phi(xi) of the surge uncertainty, eq. (34) (practical preset: the integral compensation b_u)" causality="output" variability="continuous" initial="calculated">

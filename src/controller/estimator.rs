@@ -126,7 +126,8 @@ impl Estimator {
     }
 
     /// The estimate at time `t` (a prediction from the newest fix; `None` before the first).
-    /// A time before the newest fix (which a master cannot cause) is treated as that time.
+    /// A time before the newest fix is treated as that time (the practical law refuses fix
+    /// time stamps later than the current time, so it does not happen there).
     pub fn at(&self, t: f64) -> Option<TargetEstimate> {
         let axes = self.axes.as_ref()?;
         let dt = (t - self.t).max(0.0);
@@ -243,25 +244,29 @@ mod tests {
 
     #[test]
     fn a_delayed_fix_is_used_at_its_measurement_time() {
-        // Fixes measured at k s, delivered 0.5 s late: the estimate at delivery is the same as
-        // with no latency, predicted 0.5 s on; the latency costs nothing on this exact model.
+        // Fixes measured at k s and delivered 0.5 s late. Used at their measurement time, the
+        // estimate at delivery is the truth (the model is exact for this target): latency costs
+        // nothing. Stamped with their delivery time instead, as a filter without time stamps
+        // would, the estimate lags by the latency times the speed (about 1 m here).
         let truth = |t: f64| Vector2::new(2.0 * t + 0.01 * t * t, 0.5 * t);
-        let (mut on_time, mut late) = (Estimator::EMPTY, Estimator::EMPTY);
+        let (mut stamped, mut naive) = (Estimator::EMPTY, Estimator::EMPTY);
         for k in 0..100 {
             let t_k = k as f64;
-            on_time = on_time.with_fix(&TUNING, t_k, truth(t_k), 1e-4);
-            // Delivered at t_k + 0.5: the controller sees t_fix = t_k and evaluates at t_k + 0.5.
-            late = late.with_fix(&TUNING, t_k, truth(t_k), 1e-4);
-            let (a, b) = (on_time.at(t_k + 0.5).unwrap(), late.at(t_k + 0.5).unwrap());
-            assert_eq!(a, b);
+            let delivered = t_k + 0.5;
+            stamped = stamped.with_fix(&TUNING, t_k, truth(t_k), 1e-4);
+            naive = naive.with_fix(&TUNING, delivered, truth(t_k), 1e-4);
         }
-        let e = late.at(99.5).unwrap();
-        assert!((e.p - truth(99.5)).norm() < 1e-4);
+        let now = 99.5;
+        let err_stamped = (stamped.at(now).unwrap().p - truth(now)).norm();
+        let err_naive = (naive.at(now).unwrap().p - truth(now)).norm();
+        assert!(err_stamped < 1e-4, "{err_stamped}");
+        let speed = (Vector2::new(2.0 + 0.02 * now, 0.5)).norm();
+        assert!((err_naive - 0.5 * speed).abs() < 0.05 * speed, "{err_naive} vs {}", 0.5 * speed);
         // Repeats and out-of-order fixes are ignored.
-        let again = late.with_fix(&TUNING, 99.0, truth(99.0) * 2.0, 1e-4);
-        assert_eq!(again, late);
-        let older = late.with_fix(&TUNING, 50.0, Vector2::zeros(), 1e-4);
-        assert_eq!(older, late);
+        let again = stamped.with_fix(&TUNING, 99.0, truth(99.0) * 2.0, 1e-4);
+        assert_eq!(again, stamped);
+        let older = stamped.with_fix(&TUNING, 50.0, Vector2::zeros(), 1e-4);
+        assert_eq!(older, stamped);
     }
 
     #[test]

@@ -312,9 +312,10 @@ impl Practical {
         let (d_p, d_v) = (dp + dv * tau + da * (0.5 * tau * tau), dv + da * tau);
         let alpha = 1.0 - s * s * (3.0 - 2.0 * s);
         let alpha_dot = -6.0 * s * (1.0 - s) / tb;
+        let alpha_ddot = -6.0 * (1.0 - 2.0 * s) / (tb * tb);
         target.p += d_p * alpha;
         target.v += d_v * alpha + d_p * alpha_dot;
-        target.a += da * alpha;
+        target.a += da * alpha + d_v * (2.0 * alpha_dot) + d_p * alpha_ddot;
     }
 
     /// The estimator with the sample of time `t` used (see [`super::estimator`]).
@@ -334,6 +335,17 @@ impl Practical {
 
     /// The forces at time `t` from the sample and the state before it.
     pub fn evaluate(&self, sample: &Sample, state: &PracticalState, t: f64) -> Result<PracticalOutput, ControlError> {
+        self.evaluate_with(sample, state, t, true)
+    }
+
+    /// The forces at time `t` with the target from the estimator's prediction alone: the
+    /// sample's target position is not a measurement at `t` (the outputs a step writes at its
+    /// end, before the master sets the next samples, are these).
+    pub fn evaluate_predicted(&self, sample: &Sample, state: &PracticalState, t: f64) -> Result<PracticalOutput, ControlError> {
+        self.evaluate_with(sample, state, t, false)
+    }
+
+    fn evaluate_with(&self, sample: &Sample, state: &PracticalState, t: f64, measure: bool) -> Result<PracticalOutput, ControlError> {
         let finite3 = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
         if !(sample.z.iter().all(|x| x.is_finite()) && sample.t_fix.is_finite()) {
             return Err(ControlError::NonFinite("the target sample"));
@@ -345,7 +357,10 @@ impl Practical {
             return Err(ControlError::NonFinite("the controller state"));
         }
         let (g, p) = (&self.gains, &self.model);
-        let estimator = self.use_sample(&state.estimator, sample, t);
+        if g.fixes && sample.t_fix > t + 1e-9 * t.abs().max(1.0) {
+            return Err(ControlError::NonFinite("a fix time stamp t_fix later than the current time (a clock mismatch)"));
+        }
+        let estimator = if measure { self.use_sample(&state.estimator, sample, t) } else { state.estimator };
         let mut state_now = PracticalState { estimator, ..*state };
         if g.fixes && g.t_blend > 0.0 && estimator != state.estimator {
             // A new fix: what is left of the last jump plus this one, blended in from now.
@@ -373,14 +388,18 @@ impl Practical {
         let psi = sample.eta[2];
         let (sp, cp) = psi.sin_cos();
         let heading = Vector2::new(cp, sp);
-        let port = Vector2::new(-sp, cp);
+        let starboard = Vector2::new(-sp, cp); // the body y axis in the earth frame
 
         // The kinematic loop: w = v_t - k_p sigma(e) - k_i zeta, and w'.
         let e = Vector2::new(sample.eta[0], sample.eta[1]) - target.p;
-        let p_dot = heading * u + port * v; // J(psi) [u, v]
+        let p_dot = heading * u + starboard * v; // J(psi) [u, v]
         let e_dot = p_dot - target.v;
         let (sig, dsig) = saturation(&e, g.e_0);
-        let integrate_zeta = e.norm() < g.e_0;
+        // zeta integrates inside e_0 (not during a large transient such as the start) and not
+        // outwards at its bound w_i_max / k_i; w' uses the same rate.
+        let bound = if g.k_i > 0.0 { g.w_i_max / g.k_i } else { 0.0 };
+        let outward = state.zeta.norm() >= bound && state.zeta.dot(&e) > 0.0;
+        let integrate_zeta = e.norm() < g.e_0 && !outward;
         let zeta_dot = if integrate_zeta { e } else { Vector2::zeros() };
         let w = target.v - sig * g.k_p - state.zeta * g.k_i;
         let w_dot = target.a - dsig * e_dot * g.k_p - zeta_dot * g.k_i;
@@ -401,7 +420,7 @@ impl Practical {
 
         // Surge: u_d = the body-x component of w (not negative), and its rate.
         let u_d_raw = w.dot(&heading);
-        let (u_d, u_d_dot) = if u_d_raw > 0.0 { (u_d_raw, w_dot.dot(&heading) + w.dot(&port) * r) } else { (0.0, 0.0) };
+        let (u_d, u_d_dot) = if u_d_raw > 0.0 { (u_d_raw, w_dot.dot(&heading) + w.dot(&starboard) * r) } else { (0.0, 0.0) };
         let u_e = u - u_d;
 
         // Yaw: r_d = psi_d' - k_psi psi~ (bounded); r_d' along the measured r (psi_d'' left out).
@@ -420,15 +439,13 @@ impl Practical {
         let tau_r_raw = p.m33() * (r_d_dot - g.k_r * r_e) - (p.m11() - p.m22()) * u * v + p.d33(r_d) * r_d + state.b_r;
         let tau_u = tau_u_raw.clamp(-g.tau_u_max, g.tau_u_max);
         let tau_r = tau_r_raw.clamp(-g.tau_r_max, g.tau_r_max);
-        let saturated = tau_u_raw.abs() > g.tau_u_max || tau_r_raw.abs() > g.tau_r_max;
-        let zeta_dot = if saturated { Vector2::zeros() } else { zeta_dot };
         let b_u_dot = anti_windup(-g.gamma_u * u_e, tau_u_raw, g.tau_u_max);
         let b_r_dot = anti_windup(-g.gamma_r * r_e, tau_r_raw, g.tau_r_max);
 
         if !(tau_u.is_finite() && tau_r.is_finite() && b_u_dot.is_finite() && b_r_dot.is_finite()) {
             return Err(ControlError::NonFinite("the practical law's result"));
         }
-        let e_body = Vector2::new(heading.dot(&e), port.dot(&e));
+        let e_body = Vector2::new(heading.dot(&e), starboard.dot(&e));
         let signals = PracticalSignals {
             target: Some(target),
             e,
@@ -586,6 +603,47 @@ mod tests {
         let t_beta = c.gains.t_beta;
         assert!((once - beta * (1.0 - (-0.1 / t_beta).exp())).abs() < 1e-15);
         assert!((s.state.beta_f - once).abs() < 1e-15, "{} vs {once}", s.state.beta_f);
+    }
+
+    #[test]
+    fn a_prediction_uses_no_sample_and_a_future_fix_is_refused() {
+        let c = Practical::new(PracticalGains::default(), NominalModel::TABLE_1).unwrap();
+        let state = converged(&c, Vector2::new(2.0, 0.0), 30.0);
+        // At 30.1 s the held sample of 30.0 s is not a measurement: the predicted estimate
+        // is the target's position at 30.1 s, the "measured" one is pulled back towards 60 m.
+        let held = Sample { z: Vector2::new(60.0, 0.0), t_fix: -1.0, eta: Vector3::new(60.0, 1.0, 0.0), nu: Vector3::new(2.0, 0.0, 0.0) };
+        let predicted = c.evaluate_predicted(&held, &state, 30.1).unwrap().signals.target.unwrap();
+        let measured = c.evaluate(&held, &state, 30.1).unwrap().signals.target.unwrap();
+        assert!((predicted.p[0] - 60.2).abs() < 1e-4, "{}", predicted.p[0]);
+        assert!(measured.p[0] < predicted.p[0] - 1e-6, "{} vs {}", measured.p[0], predicted.p[0]);
+        let f = Practical::new(PracticalGains { fixes: true, ..PracticalGains::default() }, NominalModel::TABLE_1).unwrap();
+        let future = Sample { t_fix: 31.0, ..held };
+        assert!(f.evaluate(&future, &state, 30.1).is_err());
+        assert!(f.evaluate(&Sample { t_fix: 30.1, ..held }, &state, 30.1).is_ok());
+    }
+
+    #[test]
+    fn the_blended_reference_is_smooth_and_its_derivatives_consistent() {
+        // A jump blended over t_blend: p, v, a of the reference are each other's derivatives.
+        let c = Practical::new(PracticalGains { fixes: true, t_blend: 2.0, ..PracticalGains::default() }, NominalModel::TABLE_1).unwrap();
+        let mut state = PracticalState::START;
+        state.jump = [Vector2::new(0.4, -0.2), Vector2::new(0.05, 0.1), Vector2::new(0.01, 0.0)];
+        state.t_jump = 10.0;
+        let at = |t: f64| {
+            let mut e = TargetEstimate { p: Vector2::new(2.0 * t, 0.0), v: Vector2::new(2.0, 0.0), a: Vector2::zeros() };
+            c.blend(&state, t, &mut e);
+            e
+        };
+        let h = 1e-5;
+        for t in [10.1, 10.7, 11.3, 11.9] {
+            let (m, p) = (at(t - h), at(t + h));
+            let e = at(t);
+            assert!(((p.p - m.p) / (2.0 * h) - e.v).norm() < 1e-6, "v at {t}");
+            assert!(((p.v - m.v) / (2.0 * h) - e.a).norm() < 1e-6, "a at {t}");
+        }
+        // Continuous at both ends: the whole jump at t_jump, nothing left after t_blend.
+        assert!((at(10.0).p - Vector2::new(20.4, -0.2)).norm() < 1e-12);
+        assert!((at(12.0 - 1e-9).p - Vector2::new(24.0, 0.0)).norm() < 1e-6);
     }
 
     #[test]

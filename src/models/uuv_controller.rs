@@ -95,14 +95,14 @@ variables! {
         v_p = Variable::real("Diagnostic: speed of the virtual point v_p, eq. (14) (practical preset: |w|)").output().unit("m/s").depends_on(INPUTS),
         x_e = Variable::real("Diagnostic: body-frame error x_e, eq. (12)").output().unit("m").depends_on(INPUTS),
         y_e = Variable::real("Diagnostic: body-frame error y_e, eq. (12)").output().unit("m").depends_on(INPUTS),
-        psi_e = Variable::real("Diagnostic: heading error psi_e = psi - psi_v, eq. (12)").output().unit("rad").depends_on(INPUTS),
+        psi_e = Variable::real("Diagnostic: heading error psi_e = psi - psi_v, eq. (12) (practical preset: psi - psi_d)").output().unit("rad").depends_on(INPUTS),
         u_e = Variable::real("Diagnostic: surge speed error u_e = u - u_d, eq. (19)").output().unit("m/s").depends_on(INPUTS),
         alpha_ve = Variable::real("Diagnostic: alpha_ve = alpha_v - alpha_vd, eq. (19)").output().unit("m/s").depends_on(INPUTS),
         r_e = Variable::real("Diagnostic: yaw rate error r_e = r - r_d, eq. (27)").output().unit("rad/s").depends_on(INPUTS),
         u_d = Variable::real("Diagnostic: desired surge speed u_d, eq. (18)").output().unit("m/s").depends_on(INPUTS),
         r_d = Variable::real("Diagnostic: desired yaw rate r_d, eq. (26)").output().unit("rad/s").depends_on(INPUTS),
         u_d_dot = Variable::real("Diagnostic: u_d' as used in tau_u").output().unit("m/s2").depends_on(INPUTS),
-        r_d_dot = Variable::real("Diagnostic: r_d' as used in tau_r (filtered)").output().unit("rad/s2").depends_on(INPUTS),
+        r_d_dot = Variable::real("Diagnostic: r_d' as used in tau_r (paper: filtered; practical preset: -k_psi (r - psi_d'))").output().unit("rad/s2").depends_on(INPUTS),
         f_hat_1 = Variable::real("Diagnostic: RBF estimate f1^ = theta_1^T phi(xi) of the surge uncertainty, eq. (34) (practical preset: the integral compensation b_u)").output().unit("N").depends_on(INPUTS),
         f_hat_2 = Variable::real("Diagnostic: RBF estimate f2^ = theta_2^T phi(xi) of the yaw uncertainty, eq. (34) (practical preset: the integral compensation b_r)").output().unit("N.m").depends_on(INPUTS),
         theta_1_norm = Variable::real("Diagnostic: |theta_1^|, the surge weights' norm").output().unit("1"),
@@ -250,12 +250,17 @@ impl UuvController {
         Ok(dx)
     }
 
-    fn evaluate_practical(&self, law: &Practical, values: &Values, t: f64) -> Result<PracticalOutput, ModelError> {
-        law.evaluate(&sample(values), &self.px, t).map_err(|e| ModelError::Error(format!("at t = {t}: {e}")))
+    /// `measure`: the inputs' target position is a sample at `t` (after the master set it);
+    /// otherwise only the estimator's prediction is used (the outputs a step writes at its end,
+    /// where the inputs still hold the previous point's samples).
+    fn evaluate_practical(&self, law: &Practical, values: &Values, t: f64, measure: bool) -> Result<PracticalOutput, ModelError> {
+        let s = sample(values);
+        let out = if measure { law.evaluate(&s, &self.px, t) } else { law.evaluate_predicted(&s, &self.px, t) };
+        out.map_err(|e| ModelError::Error(format!("at t = {t}: {e}")))
     }
 
-    fn write_practical_outputs(&self, law: &Practical, values: &mut Values, t: f64) -> Result<(), ModelError> {
-        let out = self.evaluate_practical(law, values, t)?;
+    fn write_practical_outputs(&self, law: &Practical, values: &mut Values, t: f64, measure: bool) -> Result<(), ModelError> {
+        let out = self.evaluate_practical(law, values, t, measure)?;
         let s = &out.signals;
         let target = s.target.unwrap_or(crate::controller::estimator::TargetEstimate {
             p: Vector2::zeros(),
@@ -295,7 +300,7 @@ impl UuvController {
 
     fn write_outputs(&self, values: &mut Values, t: f64) -> Result<(), ModelError> {
         if let Some(law) = &self.practical {
-            return self.write_practical_outputs(law, values, t);
+            return self.write_practical_outputs(law, values, t, true);
         }
         let out = self.evaluate(&inputs(values), &self.x, t)?;
         let s = &out.signals;
@@ -368,10 +373,10 @@ submarine's position and heading only, backstepping for the underactuated UUV, R
         if let Some(law) = &self.practical {
             // A sampled-data law: the forces of the samples at t are held over the step by
             // the master; the estimator and the integrators advance exactly over it.
-            let out = self.evaluate_practical(law, values, t)?;
+            let out = self.evaluate_practical(law, values, t, true)?;
             let next = law.advance(&out, h);
             let before = std::mem::replace(&mut self.px, next);
-            if let Err(e) = self.write_outputs(values, t + h) {
+            if let Err(e) = self.write_practical_outputs(law, values, t + h, false) {
                 self.px = before;
                 return Err(e);
             }
