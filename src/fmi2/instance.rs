@@ -7,7 +7,7 @@ use std::os::raw::c_char;
 use super::model::{Model, ModelError, StateReader, StateWriter, Values};
 use super::state::{Call, State};
 use super::types::*;
-use super::variable::{Causality, Initial, VarType, Variability, Variable};
+use super::variable::{Causality, SetPhase, VarType, Variable};
 
 /// The log categories declared in every model description, in declaration order.
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
@@ -264,17 +264,13 @@ impl<M: Model> Instance<M> {
     /// on fmi2SetXXX), with the reason when it may not.
     pub(crate) fn check_settable(&self, var: &Variable) -> Result<(), String> {
         let state = self.state();
-        let ok = var.variability != Variability::Constant
-            && match state {
-                State::Instantiated => var.has_start(),
-                State::InitializationMode => var.initial == Some(Initial::Exact) || var.causality == Causality::Input,
-                State::StepComplete => {
-                    var.causality == Causality::Input
-                        || (var.causality == Causality::Parameter && var.variability == Variability::Tunable)
-                }
-                _ => false,
-            };
-        if ok {
+        let phase = match state {
+            State::Instantiated => SetPhase::Instantiated,
+            State::InitializationMode => SetPhase::Initialization,
+            State::StepComplete => SetPhase::Step,
+            _ => SetPhase::Other,
+        };
+        if var.settable_in(phase) {
             Ok(())
         } else {
             Err(format!(

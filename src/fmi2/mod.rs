@@ -15,4 +15,4 @@ pub mod variable;
 
 pub use model::{check_finite, substeps, Model, ModelError, StateReader, StateWriter, Values};
 pub use state::{Call, State, CALLS};
-pub use variable::{Causality, Initial, VarType, Variability, Variable};
+pub use variable::{Causality, Initial, SetPhase, VarType, Variability, Variable};

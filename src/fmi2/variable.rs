@@ -1,6 +1,19 @@
 //! The declaration of a model's variables: the single source of truth from which the value
 //! references, the run-time checks of the FMI layer and the modelDescription.xml all follow.
 
+/// The phases of an instance that decide which variables may be set (both FMI versions).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SetPhase {
+    /// Instantiated, before initialisation.
+    Instantiated,
+    /// Initialization Mode.
+    Initialization,
+    /// Between communication steps (FMI 2.0 StepComplete, FMI 3.0 Step Mode).
+    Step,
+    /// Anything else (terminated, error, ...): nothing may be set.
+    Other,
+}
+
 /// FMI 2.0 `causality`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Causality {
@@ -168,6 +181,23 @@ impl Variable {
     pub const fn named(mut self, name: &'static str) -> Self {
         self.name = name;
         self
+    }
+
+    /// May this variable be set in `phase`? The same rule in FMI 2.0 (section 4.2.4, the
+    /// conditions on fmi2SetXXX) and FMI 3.0 (on fmi3SetXXX): a variable with a start value
+    /// before initialisation, an exact-initial one or an input during it, an input or a tunable
+    /// parameter between steps, never a constant.
+    pub fn settable_in(&self, phase: SetPhase) -> bool {
+        self.variability != Variability::Constant
+            && match phase {
+                SetPhase::Instantiated => self.has_start(),
+                SetPhase::Initialization => self.initial == Some(Initial::Exact) || self.causality == Causality::Input,
+                SetPhase::Step => {
+                    self.causality == Causality::Input
+                        || (self.causality == Causality::Parameter && self.variability == Variability::Tunable)
+                }
+                SetPhase::Other => false,
+            }
     }
 
     /// Has a `start` attribute in the model description.

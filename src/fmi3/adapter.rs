@@ -14,7 +14,7 @@ use fmi_export::fmi3::{CSDoStepResult, Context, Model as ExportModel, ModelGetSe
 
 use super::{description, LogCategory};
 use crate::fmi2::instance::check_outputs;
-use crate::fmi2::{Causality, Initial, Model, ModelError, VarType, Variability, Values, Variable};
+use crate::fmi2::{Model, ModelError, SetPhase, VarType, Values, Variable};
 
 /// The FMI 3.0 mode as far as the model cares (fmi-export keeps its own `ModelState` private).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -46,17 +46,13 @@ impl Phase {
 
 /// Whether `var` may be set in `phase` (FMI 3.0, the conditions on fmi3SetXXX).
 pub fn settable(var: &Variable, phase: Phase) -> Result<(), String> {
-    let ok = var.variability != Variability::Constant
-        && match phase {
-            Phase::Instantiated => var.has_start(),
-            Phase::Initialization => var.initial == Some(Initial::Exact) || var.causality == Causality::Input,
-            Phase::Step => {
-                var.causality == Causality::Input
-                    || (var.causality == Causality::Parameter && var.variability == Variability::Tunable)
-            }
-            Phase::Terminated => false,
-        };
-    if ok {
+    let set_phase = match phase {
+        Phase::Instantiated => SetPhase::Instantiated,
+        Phase::Initialization => SetPhase::Initialization,
+        Phase::Step => SetPhase::Step,
+        Phase::Terminated => SetPhase::Other,
+    };
+    if var.settable_in(set_phase) {
         Ok(())
     } else {
         Err(format!("{} (causality {:?}, variability {:?}) cannot be set in {phase:?} mode", var.name, var.causality, var.variability))
