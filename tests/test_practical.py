@@ -118,22 +118,10 @@ def test_the_paper_preset_stays_the_default(dist_dir):
 
 
 def _controller(dist_dir, tmp_path, mode=1, target_input=0):
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
+    from test_uuv_controller import Instance
 
-    from conftest import fmu_file
-
-    path = str(fmu_file(dist_dir, "UuvController"))
-    md = read_model_description(path)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path, unzipdir=str(tmp_path / "c")),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="c")
-    fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.setInteger([vr["mode"], vr["target_input"]], [mode, target_input])
-    fmu.exitInitializationMode()
-    return fmu, vr
+    c = Instance(dist_dir, "UuvController", tmp_path, params={"mode": mode, "target_input": target_input})
+    return c.fmu, c.vr
 
 
 INPUTS = ["x_r", "y_r", "psi_r", "x", "y", "psi", "u", "v", "r", "t_fix"]

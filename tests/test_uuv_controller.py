@@ -19,6 +19,7 @@ class Instance:
         path = str(fmu_file(dist, name))
         self.md = read_model_description(path)
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.types = {v.name: v.type for v in self.md.modelVariables}
         self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output"]
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=extract(path, unzipdir=str(tmp / name)),
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
@@ -35,6 +36,8 @@ class Instance:
     def set(self, name, value):
         if isinstance(value, bool):
             self.fmu.setBoolean([self.vr[name]], [value])
+        elif self.types[name] == "Integer":
+            self.fmu.setInteger([self.vr[name]], [int(value)])
         else:
             self.fmu.setReal([self.vr[name]], [float(value)])
 
