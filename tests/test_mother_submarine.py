@@ -254,3 +254,46 @@ def test_fix_parameters_out_of_range_are_refused(fmu, tmp_path, name, value):
         slave.setReal([vr[name]], [value])
     assert refused.value.status == fmi2Error
     slave.freeInstance()
+
+
+OUTPUTS = ("x", "y", "psi", "U", "r", "x_fix", "y_fix", "t_fix")
+
+
+def test_steps_not_read_are_worked_out_at_the_read_bit_for_bit(fmu, tmp_path):
+    # A step leaves its work to the first read after it: reading after every step or after
+    # every 250th, or through a serialised state taken between reads, gives the same bits.
+    params = {"fix_dropout": 0.2, "fix_latency": 0.7}
+    every = Slave(fmu, tmp_path, "every", params)
+    sparse = Slave(fmu, tmp_path, "sparse", params)
+    moved = None
+    for n in range(1, 3001):
+        every.step(0.01)
+        read = every.get(*OUTPUTS)
+        sparse.step(0.01)
+        if moved is not None:
+            moved.step(0.01)
+        if n == 1234:
+            # Serialised with 234 steps not worked out; another instance takes it up.
+            moved = Slave(fmu, tmp_path, "moved", params)
+            taken = sparse.fmu.getFMUstate()
+            moved.fmu.setFMUstate(moved.fmu.deSerializeFMUstate(sparse.fmu.serializeFMUstate(taken)))
+            sparse.fmu.freeFMUstate(taken)
+            moved.t = sparse.t
+        if n % 250 == 0:
+            assert np.array_equal(np.array(sparse.get(*OUTPUTS)), np.array(read)), f"t = {n * 0.01}"
+    assert np.array_equal(np.array(moved.get(*OUTPUTS)), np.array(read))
+    assert every.fixes() == sparse.fixes() == moved.fixes()
+    for s in (every, sparse, moved):
+        s.close()
+
+
+def test_a_parameter_set_between_steps_takes_effect_from_there(fmu, tmp_path):
+    # The steps before the set are those of the old amplitude, whether read or not.
+    s = Slave(fmu, tmp_path, "set")
+    for _ in range(10):
+        s.step(0.1)
+    s.fmu.setReal([s.vr["A_x"]], [10.0])
+    assert s.get("x")[0] == pytest.approx(analytic(np.array([1.0]))[0][0], abs=1e-12)
+    s.step(0.1)
+    assert s.get("x")[0] == pytest.approx(analytic(np.array([1.1]), a_x=10.0)[0][0], abs=1e-12)
+    s.close()

@@ -35,16 +35,32 @@ unsafe fn with_instance<M: Model>(c: Fmi2Component, call: &Call, f: impl FnOnce(
     };
     let inst = &mut tagged.value;
     if !call.allows(inst.state()) {
-        return inst.error(call, &format!("not allowed in state {:?}", inst.state()));
+        return not_allowed(inst, call);
     }
     if inst.log.enabled(Category::Calls) {
-        inst.debug(&format!("{} (state {:?})", call.name, inst.state()));
+        log_call(inst, call);
     }
     let inst_ptr: *mut Instance<M> = inst;
     match guarded(|| f(&mut *inst_ptr)) {
         Ok(status) => status,
-        Err(payload) => (*inst_ptr).fatal(call, &format!("internal error (caught panic): {}", panic_text(&*payload))),
+        Err(payload) => caught(&mut *inst_ptr, call, payload),
     }
+}
+
+// The rare branches of every call, out of line: the common path stays short.
+#[cold]
+fn not_allowed<M: Model>(inst: &Instance<M>, call: &Call) -> Fmi2Status {
+    inst.error(call, &format!("not allowed in state {:?}", inst.state()))
+}
+
+#[cold]
+fn log_call<M: Model>(inst: &Instance<M>, call: &Call) {
+    inst.debug(&format!("{} (state {:?})", call.name, inst.state()));
+}
+
+#[cold]
+fn caught<M: Model>(inst: &mut Instance<M>, call: &Call, payload: Box<dyn std::any::Any + Send>) -> Fmi2Status {
+    inst.fatal(call, &format!("internal error (caught panic): {}", panic_text(&*payload)))
 }
 
 /// An array argument of length `n`; `None` (and an error) when it is null with n > 0.

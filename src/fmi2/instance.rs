@@ -100,11 +100,19 @@ impl<M: Model> Instance<M> {
     }
 
     /// The status of a core result, its message logged.
+    #[inline]
     pub(crate) fn report(&self, call: &Call, result: Result<(), Fail>) -> Fmi2Status {
         match result {
             Ok(()) => FMI2_OK,
-            Err(Fail::Discard(m)) => self.discard(call, &m),
-            Err(Fail::Refused(m) | Fail::Error(m)) => self.error(call, &m),
+            Err(fail) => self.report_failure(call, fail),
+        }
+    }
+
+    #[cold]
+    fn report_failure(&self, call: &Call, fail: Fail) -> Fmi2Status {
+        match fail {
+            Fail::Discard(m) => self.discard(call, &m),
+            Fail::Refused(m) | Fail::Error(m) => self.error(call, &m),
         }
     }
 

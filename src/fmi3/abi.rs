@@ -34,16 +34,32 @@ unsafe fn with_instance<M: Model>(ptr: binding::fmi3Instance, name: &str, call: 
     let inst = &mut tagged.value;
     let phase = inst.fmu.phase();
     if !call.allows(phase) {
-        return inst.error(name, &format!("not allowed in {}", mode(phase)));
+        return not_allowed(inst, name);
     }
     if inst.log.enabled(Category::Calls) {
-        inst.log(OK, Category::Calls, &format!("{name} (in {})", mode(phase)));
+        log_call(inst, name);
     }
     let raw: *mut Instance<M> = inst;
     match guarded(|| f(&mut *raw)) {
         Ok(s) => s,
-        Err(payload) => (*raw).fatal(name, &format!("internal error (caught panic): {}", panic_text(&*payload))),
+        Err(payload) => caught(&mut *raw, name, payload),
     }
+}
+
+// The rare branches of every call, out of line: the common path stays short.
+#[cold]
+fn not_allowed<M: Model>(inst: &Instance<M>, name: &str) -> Status {
+    inst.error(name, &format!("not allowed in {}", mode(inst.fmu.phase())))
+}
+
+#[cold]
+fn log_call<M: Model>(inst: &Instance<M>, name: &str) {
+    inst.log(OK, Category::Calls, &format!("{name} (in {})", mode(inst.fmu.phase())));
+}
+
+#[cold]
+fn caught<M: Model>(inst: &mut Instance<M>, name: &str, payload: Box<dyn std::any::Any + Send>) -> Status {
+    inst.fatal(name, &format!("internal error (caught panic): {}", panic_text(&*payload)))
 }
 
 unsafe fn c_str<'a>(p: binding::fmi3String) -> Option<&'a str> {

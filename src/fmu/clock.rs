@@ -9,6 +9,17 @@ pub struct Clock {
     pub n: u64,
 }
 
+/// `n as f64`, by the one-instruction signed conversion where it gives the same value (any n
+/// a run reaches; a restored state may hold more).
+#[inline]
+fn steps_as_f64(n: u64) -> f64 {
+    if n <= i64::MAX as u64 {
+        n as i64 as f64
+    } else {
+        n as f64
+    }
+}
+
 impl Clock {
     pub fn at(t: f64) -> Self {
         Clock { base: t, h: 0.0, n: 0 }
@@ -18,7 +29,7 @@ impl Clock {
         if self.n == 0 {
             self.base
         } else {
-            self.base + self.n as f64 * self.h
+            self.base + steps_as_f64(self.n) * self.h
         }
     }
 
@@ -57,5 +68,12 @@ mod tests {
         assert_eq!(c.now(), 12.5 + 1_000_000.0 * 0.001);
         c.advance(0.5);
         assert_eq!((c.base, c.n), (12.5 + 1000.0, 1));
+    }
+
+    #[test]
+    fn every_step_count_converts_as_an_unsigned_number() {
+        for n in [1, 1 << 53, i64::MAX as u64, i64::MAX as u64 + 1, u64::MAX] {
+            assert_eq!(Clock { base: 0.5, h: 0.25, n }.now(), 0.5 + n as f64 * 0.25, "n = {n}");
+        }
     }
 }

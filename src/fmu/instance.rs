@@ -185,6 +185,22 @@ pub fn check_tolerance(tolerance: f64) -> Result<(), String> {
     }
 }
 
+/// Why a communication step from `t` over `h` is refused (the checks of [`Instance::do_step`],
+/// in order), out of line so that the common path stays short.
+#[cold]
+fn refused_step(clock: &Clock, stop_time: Option<f64>, t: f64, h: f64) -> String {
+    let now = clock.now();
+    if !(h.is_finite() && h > 0.0) {
+        format!("communicationStepSize = {h} must be a positive number")
+    } else if !t.is_finite() || (t - now).abs() > clock.tolerance(h) {
+        format!("currentCommunicationPoint = {t:.17} does not match the FMU's time {now:.17} (difference {:e})", t - now)
+    } else if let Some(stop) = stop_time.filter(|&stop| now + h > stop + clock.tolerance(h)) {
+        format!("a step to {} goes beyond stopTime = {stop}", now + h)
+    } else {
+        format!("communicationStepSize = {h:e} is below the resolution of the time {now} (t + h = t)")
+    }
+}
+
 impl<M: Model> Instance<M> {
     pub fn phase(&self) -> Phase {
         self.core.phase
@@ -320,6 +336,11 @@ impl<M: Model> Instance<M> {
             });
             checked.map_err(|e| Fail::Refused(format!("{e}; no value of this call was set")))?;
         }
+        if M::DEFERS_STEP && n > 0 && self.core.after_step {
+            self.update_outputs().map_err(|e| {
+                Fail::Refused(format!("could not work out the last step before the set: {}; no value of this call was set", e.message()))
+            })?;
+        }
         for i in 0..n {
             let idx = index(i).map_err(Fail::Refused)?;
             self.core.values.set(idx, value(i));
@@ -338,26 +359,28 @@ impl<M: Model> Instance<M> {
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Fail> {
         let core = &mut self.core;
         let now = core.clock.now();
-        if !(h.is_finite() && h > 0.0) {
-            return Err(Fail::Refused(format!("communicationStepSize = {h} must be a positive number")));
-        }
-        if !t.is_finite() || (t - now).abs() > core.clock.tolerance(h) {
-            return Err(Fail::Refused(format!(
-                "currentCommunicationPoint = {t:.17} does not match the FMU's time {now:.17} (difference {:e})",
-                t - now
-            )));
-        }
-        if let Some(stop) = core.stop_time.filter(|&stop| now + h > stop + core.clock.tolerance(h)) {
-            return Err(Fail::Refused(format!("a step to {} goes beyond stopTime = {stop}", now + h)));
-        }
-        if now + h == now {
-            return Err(Fail::Refused(format!("communicationStepSize = {h:e} is below the resolution of the time {now} (t + h = t)")));
+        // Comparisons that a NaN or an infinity fails: h positive and finite, t within the
+        // tolerance of the clock (so finite).
+        let tolerance = core.clock.tolerance(h);
+        let refused = !(h > 0.0 && h < f64::INFINITY)
+            || !((t - now).abs() <= tolerance)
+            || core.stop_time.is_some_and(|stop| now + h > stop + tolerance)
+            || now + h == now;
+        if refused {
+            return Err(Fail::Refused(refused_step(&core.clock, core.stop_time, t, h)));
         }
         if let Some(why) = too_long_a_step(h, M::internal_step(&core.values)) {
             return Err(Fail::Refused(why));
         }
-        self.scratch.as_mut_slice().copy_from_slice(core.values.as_slice());
-        match checked_step(&mut core.model, &mut core.values, now, h) {
+        const { assert!(!M::DEFERS_STEP || M::OUTPUTS_READ_LATER, "a model that defers its step reads its outputs later") };
+        let result = if M::DEFERS_STEP {
+            // The step writes no value: nothing to back up, nothing to check yet.
+            core.model.do_step(&mut core.values, now, h)
+        } else {
+            self.scratch.as_mut_slice().copy_from_slice(core.values.as_slice());
+            checked_step(&mut core.model, &mut core.values, now, h)
+        };
+        match result {
             Ok(()) => {
                 core.clock.advance(h);
                 core.last_successful_time = core.clock.now();
@@ -375,7 +398,9 @@ impl<M: Model> Instance<M> {
                 Err(Fail::Discard(format!("step from t = {now} with h = {h} not completed: {message}")))
             }
             Err(ModelError::Error(message)) => {
-                core.values.as_mut_slice().copy_from_slice(self.scratch.as_slice());
+                if !M::DEFERS_STEP {
+                    core.values.as_mut_slice().copy_from_slice(self.scratch.as_slice());
+                }
                 core.phase = Phase::Error;
                 Err(Fail::Error(format!("step from t = {now} with h = {h} failed: {message}")))
             }

@@ -104,6 +104,16 @@ pub trait Model: Clone + Send + 'static {
     /// sets the next inputs before it reads: the outputs with the old inputs would be computed
     /// for nothing.
     const OUTPUTS_READ_LATER: bool = false;
+    /// Whether [`Model::do_step`] only takes note of the step and leaves all its work to
+    /// [`Model::outputs_after_step`], for a model without inputs whose outputs are a function of
+    /// time and its parameters (a trajectory): a master that steps more often than it reads
+    /// pays for the reads only. Such a step writes no value, so the layer neither backs the
+    /// values up nor checks them around it: they are checked when the outputs are computed.
+    /// The layer has the step worked out before a value is set (so that a tunable parameter
+    /// takes effect from the communication point on, as after an eager step). The model bounds
+    /// the work it leaves for one read by [`MAX_INTERNAL_STEPS`], and saves the steps it has
+    /// not worked out with its state. Needs [`Model::OUTPUTS_READ_LATER`].
+    const DEFERS_STEP: bool = false;
 
     /// The declaration, in value-reference order.
     fn variables() -> &'static [Variable];
@@ -162,14 +172,18 @@ pub trait Model: Clone + Send + 'static {
 pub const MAX_INTERNAL_STEPS: f64 = 1e5;
 
 /// Why a communication step of `h` would take too much work for one call, if it would.
+#[inline]
 pub fn too_long_a_step(h: f64, internal: Option<(f64, &'static str)>) -> Option<String> {
     let (dt, name) = internal?;
     let steps = h / dt;
-    (steps > MAX_INTERNAL_STEPS).then(|| {
-        format!(
-            "communicationStepSize = {h} s would take {steps:.3e} internal steps of {name} = {dt} s; one call takes at most \
+    (steps > MAX_INTERNAL_STEPS).then(|| too_much_work(h, steps, dt, name))
+}
+
+#[cold]
+fn too_much_work(h: f64, steps: f64, dt: f64, name: &str) -> String {
+    format!(
+        "communicationStepSize = {h} s would take {steps:.3e} internal steps of {name} = {dt} s; one call takes at most \
 {MAX_INTERNAL_STEPS:.0e} of them ({} s): take smaller communication steps or a larger {name}",
-            MAX_INTERNAL_STEPS * dt
-        )
-    })
+        MAX_INTERNAL_STEPS * dt
+    )
 }

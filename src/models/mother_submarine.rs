@@ -16,7 +16,7 @@
 pub mod acoustic;
 pub mod trajectory;
 
-use crate::fmu::{Model, ModelError, StateReader, StateWriter, Values, Variable};
+use crate::fmu::{Model, ModelError, StateReader, StateWriter, Values, Variable, MAX_INTERNAL_STEPS};
 use crate::gnc::unwrap_towards;
 use crate::variables;
 use super::units::*;
@@ -123,7 +123,13 @@ fn segments(v: &Values) -> Option<Segments> {
 }
 
 /// The internal state: the heading's last value (which fixes its branch), the fixes received
-/// so far and, for the segment manoeuvre, its path.
+/// so far, for the segment manoeuvre its path, and the steps taken but not yet worked out.
+///
+/// A step only takes note of itself ([`Model::DEFERS_STEP`]): the target has no input, so its
+/// outputs at the end of a step are a function of time and the parameters, and the work (the
+/// heading's unwrapping, the fixes delivered) is done when an output is first read after it.
+/// A master that reads at every step gets the same values, bit for bit, at the same cost as
+/// from an eager step; one that steps faster than it reads pays for the reads only.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MotherSubmarine {
     psi: f64,
@@ -132,6 +138,38 @@ pub struct MotherSubmarine {
     /// the fixes (which read it a latency earlier), so that each only moves forward. Derived
     /// from the parameters (a cache): not part of the serialised state.
     paths: Option<[Segments; 2]>,
+    /// The steps taken since the state above was last worked out.
+    pending: Option<Pending>,
+}
+
+/// Steps taken and not worked out: from `from` (where `psi` and the fixes stand) over `h` to
+/// `to`. One step of h from t is exactly (t, h, t + h), as an eager step evaluates it; steps
+/// taken one after another without a read merge into one span, up to `limit`: one call's work
+/// ([`MAX_INTERNAL_STEPS`] internal steps) from `from`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Pending {
+    from: f64,
+    h: f64,
+    to: f64,
+    limit: f64,
+}
+
+impl Pending {
+    fn step(values: &Values, t: f64, h: f64) -> Self {
+        let dt = MotherSubmarine::internal_step(values).map_or(f64::INFINITY, |(dt, _)| dt);
+        Pending { from: t, h, to: t + h, limit: t + MAX_INTERNAL_STEPS * dt }
+    }
+
+    /// Takes the step of h from t after it into the span, if within the limit.
+    #[inline]
+    fn then(&mut self, t: f64, h: f64) -> bool {
+        let to = t + h;
+        let within = to <= self.limit;
+        if within {
+            (self.h, self.to) = (to - self.from, to);
+        }
+        within
+    }
 }
 
 fn fix_schedule(v: &Values) -> FixSchedule {
@@ -145,9 +183,10 @@ fn fix_schedule(v: &Values) -> FixSchedule {
 }
 
 impl MotherSubmarine {
-    /// Moves the heading to time `t` along the branch nearest to its last value.
-    fn track_heading(&mut self, k: &Kinematics) {
-        if k.speed() >= U_MIN {
+    /// Moves the heading to the motion `k` (of speed `u`) along the branch nearest to its last
+    /// value.
+    fn track_heading(&mut self, k: &Kinematics, u: f64) {
+        if u >= U_MIN {
             self.psi = unwrap_towards(k.y_dot, k.x_dot, self.psi).0;
         }
     }
@@ -160,16 +199,22 @@ impl MotherSubmarine {
         }
     }
 
-    fn write_outputs(&self, values: &mut Values, k: &Kinematics) {
+    /// The outputs of the motion `k` of speed `u` (`k.speed()`, computed once).
+    fn write_outputs(&self, values: &mut Values, k: &Kinematics, u: f64) {
         values.set(V::x.idx(), k.x);
         values.set(V::y.idx(), k.y);
         values.set(V::psi.idx(), self.psi);
-        values.set(V::U.idx(), k.speed());
+        values.set(V::U.idx(), u);
         values.set(V::r.idx(), k.yaw_rate());
+        let (x, y, t_fix) = self.fixes.last.map_or((0.0, 0.0, -1.0), |f| (f.x, f.y, f.t));
+        values.set(V::x_fix.idx(), x);
+        values.set(V::y_fix.idx(), y);
+        values.set(V::t_fix.idx(), t_fix);
+        values.set(V::n_fix.idx(), self.fixes.count as f64);
     }
 
-    /// Takes in the fixes delivered by time `t` and writes the newest.
-    fn receive_fixes(&mut self, values: &mut Values, t: f64) {
+    /// Takes in the fixes delivered by time `t`.
+    fn receive_fixes(&mut self, values: &Values, t: f64) {
         let fig = figure_eight(values);
         let mut path = self.paths.as_mut().map(|p| &mut p[1]);
         let position = |t_k: f64| {
@@ -180,11 +225,45 @@ impl MotherSubmarine {
             (k.x, k.y)
         };
         self.fixes.advance(&fix_schedule(values), t, position);
-        let (x, y, t_fix) = self.fixes.last.map_or((0.0, 0.0, -1.0), |f| (f.x, f.y, f.t));
-        values.set(V::x_fix.idx(), x);
-        values.set(V::y_fix.idx(), y);
-        values.set(V::t_fix.idx(), t_fix);
-        values.set(V::n_fix.idx(), self.fixes.count as f64);
+    }
+
+    /// A new span with the step of h from t, once the one before (if any) is worked out.
+    #[inline(never)]
+    fn start_span(&mut self, values: &Values, t: f64, h: f64) {
+        if let Some(span) = self.pending.take() {
+            self.work_out(values, span);
+        }
+        self.pending = Some(Pending::step(values, t, h));
+    }
+
+    /// Works out the steps of `span` with the parameters in `values`: the heading tracked on
+    /// internal steps of at most h_max, the fixes delivered by its end. The motion at its end
+    /// and its speed.
+    #[inline(never)]
+    fn work_out(&mut self, values: &Values, span: Pending) -> (Kinematics, f64) {
+        self.sync_paths(values);
+        let (k, u) = match &mut self.paths {
+            Some(p) => {
+                // The heading is the path's own integral of r: continuous, nothing to unwrap.
+                let (k, psi) = p[0].at(span.to);
+                self.psi = psi;
+                (k, k.speed())
+            }
+            None => {
+                let fig = figure_eight(values);
+                let (n, dt) = crate::numerics::substeps(span.h, values.get(V::h_max.idx()));
+                for i in 1..n {
+                    let k = fig.at(span.from + i as f64 * dt);
+                    self.track_heading(&k, k.speed());
+                }
+                let k = fig.at(span.to);
+                let u = k.speed();
+                self.track_heading(&k, u);
+                (k, u)
+            }
+        };
+        self.receive_fixes(values, span.to);
+        (k, u)
     }
 }
 
@@ -195,13 +274,15 @@ impl Model for MotherSubmarine {
     const VERSION: &'static str = "1.0.0";
     const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 300.0, 0.01);
     const DOCUMENTATION_HTML: &'static str = include_str!("mother_submarine.html");
+    const OUTPUTS_READ_LATER: bool = true;
+    const DEFERS_STEP: bool = true;
 
     fn variables() -> &'static [Variable] {
         V::ALL
     }
 
     fn new() -> Self {
-        MotherSubmarine { psi: 0.0, fixes: Receiver { next: 0, count: 0, last: None }, paths: None }
+        MotherSubmarine { psi: 0.0, fixes: Receiver { next: 0, count: 0, last: None }, paths: None, pending: None }
     }
 
     fn initialize(&mut self, values: &mut Values, t0: f64) -> Result<(), ModelError> {
@@ -218,9 +299,10 @@ impl Model for MotherSubmarine {
                 k
             }
         };
-        self.write_outputs(values, &k);
         self.fixes = Receiver::new(&fix_schedule(values), t0);
         self.receive_fixes(values, t0);
+        self.pending = None;
+        self.write_outputs(values, &k, k.speed());
         Ok(())
     }
 
@@ -231,32 +313,30 @@ impl Model for MotherSubmarine {
         Some(if h_max <= period { (h_max, "h_max") } else { (period, "fix_period") })
     }
 
+    /// Takes note of the step; [`Model::outputs_after_step`] works it out. Steps taken without
+    /// a read in between are worked out as one span, except that no span grows beyond one
+    /// call's work: the span before this step is then worked out here.
+    #[inline]
     fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
-        self.sync_paths(values);
-        let k = match &mut self.paths {
-            Some(p) => {
-                // The heading is the path's own integral of r: continuous, nothing to unwrap.
-                let (k, psi) = p[0].at(t + h);
-                self.psi = psi;
-                k
-            }
-            None => {
-                let fig = figure_eight(values);
-                let (n, dt) = crate::numerics::substeps(h, values.get(V::h_max.idx()));
-                for i in 1..n {
-                    self.track_heading(&fig.at(t + i as f64 * dt));
-                }
-                let k = fig.at(t + h);
-                self.track_heading(&k);
-                k
-            }
-        };
-        self.write_outputs(values, &k);
-        self.receive_fixes(values, t + h);
+        if !self.pending.as_mut().is_some_and(|span| span.then(t, h)) {
+            self.start_span(values, t, h);
+        }
+        Ok(())
+    }
+
+    fn outputs_after_step(&mut self, values: &mut Values, _t: f64) -> Result<(), ModelError> {
+        if let Some(span) = self.pending.take() {
+            let (k, u) = self.work_out(values, span);
+            self.write_outputs(values, &k, u);
+        }
         Ok(())
     }
 
     fn save(&self, out: &mut StateWriter) {
+        out.bool(self.pending.is_some());
+        if let Some(p) = self.pending {
+            out.f64s(&[p.from, p.h, p.to]);
+        }
         out.f64(self.psi);
         out.u64(self.fixes.next);
         out.u64(self.fixes.count);
@@ -268,6 +348,14 @@ impl Model for MotherSubmarine {
     }
 
     fn load(&mut self, values: &Values, t: Option<f64>, input: &mut StateReader) -> Result<(), String> {
+        let pending = if input.bool()? {
+            let mut span = [0.0; 3];
+            input.f64s_into(&mut span)?;
+            let p = Pending::step(values, span[0], span[1]);
+            Some(Pending { to: span[2], ..p })
+        } else {
+            None
+        };
         let psi = input.f64()?;
         let (next, count) = (input.u64()?, input.u64()?);
         let last = if input.bool()? {
@@ -279,258 +367,34 @@ impl Model for MotherSubmarine {
             None
         };
         let fixes = Receiver { next, count, last };
-        if !psi.is_finite() || t.is_some_and(|t| !fixes.is_consistent_at(&fix_schedule(values), t)) {
+        // The heading and the fixes stand where the steps not worked out begin.
+        let at = |t: f64| pending.map_or(t, |p| p.from);
+        if !psi.is_finite() || t.is_some_and(|t| !fixes.is_consistent_at(&fix_schedule(values), at(t))) {
             return Err(
                 "the serialised MotherSubmarine state is not consistent with its time (a non-finite heading, or fixes that are not the ones made by then)"
                     .into(),
             );
         }
+        if let Some(p) = pending {
+            let sound = t.is_some_and(|t| (p.to - t).abs() <= 1e-9 * t.abs().max(1.0))
+                && [p.from, p.h, p.to].iter().all(|x| x.is_finite())
+                && p.h > 0.0
+                && (p.from + p.h - p.to).abs() <= 1e-9 * p.to.abs().max(1.0)
+                && p.h <= (p.limit - p.from) * (1.0 + 1e-9);
+            if !sound {
+                return Err(format!(
+                    "the serialised MotherSubmarine state holds steps from {} over {} to {} that cannot be worked out at its time",
+                    p.from, p.h, p.to
+                ));
+            }
+        }
         self.psi = psi;
         self.fixes = fixes;
+        self.pending = pending;
         self.paths = segments(values).map(|p| [p, p]);
         Ok(())
     }
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use std::f64::consts::PI;
-
-    fn values() -> Values {
-        Values::start(V::ALL)
-    }
-
-    #[test]
-    fn follows_eq_41() {
-        let mut m = MotherSubmarine::new();
-        let mut v = values();
-        m.initialize(&mut v, 0.0).unwrap();
-        let mut t = 0.0;
-        for _ in 0..3000 {
-            m.do_step(&mut v, t, 0.1).unwrap();
-            t += 0.1;
-            assert!((v.get(V::x.idx()) - 100.0 * (0.02 * t).sin()).abs() < 1e-12);
-            assert!((v.get(V::y.idx()) - 50.0 * (0.04 * t).sin()).abs() < 1e-12);
-        }
-    }
-
-    #[test]
-    fn heading_is_continuous_on_a_circle() {
-        // A circle of radius 10 m at 1 rad/s: the heading grows without bound, no jumps.
-        let mut v = values();
-        for (var, x) in [(V::A_x, 10.0), (V::w_x, 1.0), (V::phi_x, PI / 2.0), (V::A_y, 10.0), (V::w_y, 1.0), (V::phi_y, 0.0)] {
-            v.set(var.idx(), x);
-        }
-        let mut m = MotherSubmarine::new();
-        m.initialize(&mut v, 0.0).unwrap();
-        let psi0 = v.get(V::psi.idx());
-        let mut t = 0.0;
-        let mut prev = psi0;
-        for _ in 0..200 {
-            m.do_step(&mut v, t, 0.5).unwrap();
-            t += 0.5;
-            let psi = v.get(V::psi.idx());
-            assert!((psi - prev - 0.5).abs() < 1e-9, "heading jumped: {prev} -> {psi}");
-            assert!((v.get(V::r.idx()) - 1.0).abs() < 1e-12);
-            assert!((v.get(V::U.idx()) - 10.0).abs() < 1e-12);
-            prev = psi;
-        }
-        assert!((prev - psi0 - 100.0).abs() < 1e-9);
-    }
-
-    #[test]
-    fn heading_does_not_depend_on_the_communication_step() {
-        let run = |h: f64, n: usize| {
-            let mut v = values();
-            let mut m = MotherSubmarine::new();
-            m.initialize(&mut v, 0.0).unwrap();
-            for i in 0..n {
-                m.do_step(&mut v, i as f64 * h, h).unwrap();
-            }
-            v.get(V::psi.idx())
-        };
-        let a = run(0.01, 30000);
-        let b = run(5.0, 60);
-        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
-    }
-
-    #[test]
-    fn stationary_target_holds_its_heading() {
-        let mut v = values();
-        v.set(V::A_x.idx(), 0.0);
-        v.set(V::A_y.idx(), 0.0);
-        let mut m = MotherSubmarine::new();
-        m.initialize(&mut v, 0.0).unwrap();
-        m.do_step(&mut v, 0.0, 1.0).unwrap();
-        assert_eq!(v.get(V::psi.idx()), 0.0);
-        assert_eq!(v.get(V::r.idx()), 0.0);
-        assert_eq!(v.get(V::U.idx()), 0.0);
-    }
-
-    /// `n` steps of `h` with the parameters `set`; with `restore_at = Some(i)` the state is saved
-    /// before step i, the submarine runs on `ahead` steps' worth (other fixes made), and the
-    /// saved state comes back before step i is taken.
-    fn run_with_restore(set: &[(V, f64)], h: f64, n: usize, restore_at: Option<usize>, ahead: f64) -> Values {
-        let mut v = values();
-        for &(var, x) in set {
-            v.set(var.idx(), x);
-        }
-        let mut m = MotherSubmarine::new();
-        m.initialize(&mut v, 0.0).unwrap();
-        for i in 0..n {
-            if restore_at == Some(i) {
-                let mut w = StateWriter::default();
-                m.save(&mut w);
-                let saved = v.clone();
-                m.do_step(&mut v, i as f64 * h, ahead * h).unwrap();
-                v = saved;
-                let mut r = StateReader::new(&w.bytes);
-                m.load(&v, Some(i as f64 * h), &mut r).unwrap();
-                assert_eq!(r.remaining(), 0);
-            }
-            m.do_step(&mut v, i as f64 * h, h).unwrap();
-        }
-        v
-    }
-
-    fn fix_outputs(v: &Values) -> (f64, f64, f64, f64) {
-        (v.get(V::x_fix.idx()), v.get(V::y_fix.idx()), v.get(V::t_fix.idx()), v.get(V::n_fix.idx()))
-    }
-
-    #[test]
-    fn fixes_with_the_defaults_arrive_half_a_second_late_once_a_second() {
-        let mut v = values();
-        let mut m = MotherSubmarine::new();
-        m.initialize(&mut v, 0.0).unwrap();
-        assert_eq!(fix_outputs(&v), (0.0, 0.0, -1.0, 0.0));
-        let schedule = fix_schedule(&v);
-        let mut t = 0.0;
-        for i in 1..=1000i64 {
-            m.do_step(&mut v, t, 0.01).unwrap();
-            t += 0.01;
-            // Fix k is delivered at k + 0.5 s: at step i (t = i/100) the newest is floor(t - 0.5).
-            let newest = (i - 50).div_euclid(100);
-            let (x, y, t_fix, n_fix) = fix_outputs(&v);
-            if newest < 0 {
-                assert_eq!((t_fix, n_fix), (-1.0, 0.0), "t = {t}");
-                continue;
-            }
-            let k = newest as u64;
-            let (zx, zy) = schedule.unit_noise(k);
-            assert_eq!((t_fix, n_fix), (k as f64, (k + 1) as f64), "t = {t}");
-            let tk = k as f64;
-            assert_eq!((x, y), (100.0 * (0.02 * tk).sin() + 0.5 * zx, 50.0 * (0.04 * tk).sin() + 0.5 * zy));
-        }
-        // The true outputs are eq. (41) as before.
-        assert!((v.get(V::x.idx()) - 100.0 * (0.02 * t).sin()).abs() < 1e-12);
-    }
-
-    #[test]
-    fn fixes_do_not_depend_on_the_communication_step_nor_on_a_restored_state() {
-        let run = |h: f64, n: usize, restore_at: Option<usize>| {
-            let v = run_with_restore(&[(V::fix_dropout, 0.25), (V::fix_period, 0.3), (V::fix_seed, 42.0)], h, n, restore_at, 17.0);
-            fix_outputs(&v)
-        };
-        let fine = run(0.01, 6000, None);
-        assert!(fine.3 > 100.0);
-        assert_eq!(fine, run(1.5, 40, None));
-        assert_eq!(fine, run(60.0, 1, None));
-        assert_eq!(fine, run(0.01, 6000, Some(3001)));
-    }
-
-    #[test]
-    fn a_late_start_makes_no_fixes_before_it_and_zero_latency_delivers_at_once() {
-        let mut v = values();
-        v.set(V::fix_latency.idx(), 0.0);
-        v.set(V::fix_sigma.idx(), 0.0);
-        let mut m = MotherSubmarine::new();
-        m.initialize(&mut v, 10.0).unwrap();
-        assert_eq!(fix_outputs(&v), (100.0 * 0.2f64.sin(), 50.0 * 0.4f64.sin(), 10.0, 1.0));
-        m.do_step(&mut v, 10.0, 2.5).unwrap();
-        assert_eq!(fix_outputs(&v), (100.0 * 0.24f64.sin(), 50.0 * 0.48f64.sin(), 12.0, 3.0));
-    }
-
-    #[test]
-    fn a_late_start_makes_only_the_fixes_of_its_own_time() {
-        // At 1e15 s a relative tolerance of 1e-9 is 11.6 days: the start took in millions of
-        // fixes, the newest measured long after it.
-        for (t0, period) in [(1e15, 1.0), (4.5e12, 1e-3)] {
-            let mut v = values();
-            v.set(V::fix_period.idx(), period);
-            v.set(V::fix_latency.idx(), 0.0);
-            let mut m = MotherSubmarine::new();
-            m.initialize(&mut v, t0).unwrap();
-            let (_, _, t_fix, n_fix) = fix_outputs(&v);
-            assert!(n_fix <= 1.0 + 2.0 * t0 * f64::EPSILON / period, "{t0}: {n_fix} fixes at the start");
-            assert!((t_fix - t0).abs() <= 2.0 * t0 * f64::EPSILON, "{t0}: the newest fix was measured at {t_fix}");
-        }
-    }
-
-    #[test]
-    fn the_segment_manoeuvre_is_a_pure_function_of_time_whatever_the_step_or_a_restored_state() {
-        let run = |h: f64, n: usize, restore_at: Option<usize>| {
-            let v = run_with_restore(&[(V::manoeuvre, 1.0), (V::manoeuvre_seed, 9.0), (V::fix_dropout, 0.1)], h, n, restore_at, 40.0);
-            let out = [V::x, V::y, V::psi, V::U, V::r].map(|var| v.get(var.idx()));
-            (out, fix_outputs(&v))
-        };
-        let fine = run(0.01, 30_000, None);
-        assert_eq!(fine, run(2.5, 120, None));
-        assert_eq!(fine, run(300.0, 1, None));
-        assert_eq!(fine, run(0.01, 30_000, Some(12_345)));
-        // The outputs are the path's, and the fixes read it at their measurement times.
-        let start = trajectory::Segments::start_of(&trajectory::FigureEight::PAPER);
-        let mut path = Segments::new(9, start, ENVELOPE);
-        let (k, psi) = path.at(300.0);
-        assert_eq!(fine.0, [k.x, k.y, psi, k.speed(), k.yaw_rate()]);
-        let (x_fix, _, t_fix, _) = fine.1;
-        let schedule = FixSchedule { period: 1.0, sigma: 0.5, latency: 0.5, dropout: 0.1, seed: 1 };
-        let f = schedule.measure(t_fix as u64, path.at(t_fix).0.x, 0.0);
-        assert_eq!(x_fix, f.x);
-        // Not eq. (41): the default manoeuvre is.
-        assert!((k.x - 100.0 * 6.0f64.sin()).abs() > 1.0);
-    }
-
-    #[test]
-    fn the_segment_heading_is_continuous_and_its_rate_is_r() {
-        let mut v = values();
-        v.set(V::manoeuvre.idx(), 1.0);
-        let mut m = MotherSubmarine::new();
-        m.initialize(&mut v, 0.0).unwrap();
-        let mut prev = v.get(V::psi.idx());
-        for i in 0..3000 {
-            let r0 = v.get(V::r.idx());
-            m.do_step(&mut v, i as f64 * 0.1, 0.1).unwrap();
-            let psi = v.get(V::psi.idx());
-            // |r| <= 0.0634 rad/s and continuous: the heading moves by about r h per step.
-            let r1 = v.get(V::r.idx());
-            assert!((psi - prev - 0.05 * (r0 + r1)).abs() < 1e-3, "step {i}: {prev} -> {psi}");
-            prev = psi;
-        }
-    }
-
-    #[test]
-    fn a_late_start_on_the_segment_manoeuvre_is_bounded_work() {
-        let mut v = values();
-        v.set(V::manoeuvre.idx(), 1.0);
-        let mut m = MotherSubmarine::new();
-        m.initialize(&mut v, 1e15).unwrap();
-        m.do_step(&mut v, 1e15, 1.0).unwrap();
-        assert!([V::x, V::y, V::psi, V::U, V::r].iter().all(|var| v.get(var.idx()).is_finite()));
-    }
-
-    #[test]
-    fn an_inconsistent_state_is_refused() {
-        let mut w = StateWriter::default();
-        MotherSubmarine { psi: 0.0, fixes: Receiver { next: 2, count: 3, last: None }, paths: None }.save(&mut w);
-        assert!(MotherSubmarine::new().load(&values(), Some(1.6), &mut StateReader::new(&w.bytes)).is_err());
-        let mut w = StateWriter::default();
-        MotherSubmarine { psi: 0.0, fixes: Receiver { next: 2, count: 2, last: None }, paths: None }.save(&mut w);
-        assert!(MotherSubmarine::new().load(&values(), Some(1.6), &mut StateReader::new(&w.bytes)).is_ok());
-        // Behind the time: a step would take in a backlog of a million fixes.
-        assert!(MotherSubmarine::new().load(&values(), Some(1e6), &mut StateReader::new(&w.bytes)).is_err());
-        let mut w = StateWriter::default();
-        MotherSubmarine::new().save(&mut w);
-        assert!(MotherSubmarine::new().load(&values(), None, &mut StateReader::new(&w.bytes[..12])).is_err());
-    }
-}
+mod tests;

@@ -749,9 +749,11 @@ static State state_of_phase(int fmi, uint64_t phase) {
 }
 
 /* The models whose fmi2DoStep leaves the outputs to the first read after it
- * (Model::OUTPUTS_READ_LATER in src/fmu/model.rs): their serialised outputs' byte may be 2. */
+ * (Model::OUTPUTS_READ_LATER in src/fmu/model.rs; MotherSubmarine leaves the whole step,
+ * Model::DEFERS_STEP): their serialised outputs' byte may be 2. */
 static int outputs_read_later(const Model *m) {
-    return strcmp(m->name, "UuvController") == 0 || strcmp(m->name, "UuvFollowController") == 0;
+    return strcmp(m->name, "UuvController") == 0 || strcmp(m->name, "UuvFollowController") == 0
+        || strcmp(m->name, "MotherSubmarine") == 0;
 }
 
 const char *saved_read(const Model *m, const unsigned char *buf, size_t size, Saved *o) {
