@@ -149,12 +149,19 @@ def c_baseline(work: pathlib.Path, runs: int) -> dict:
     guid = re.search(r'guid="([^"]+)"', description).group(1)
     submarine = work / "MotherSubmarine" / "binaries" / "linux64" / "MotherSubmarine.so"
 
-    def timed(path, g):
-        out = run([importer, path, g, str(N_STEPS), str(STEP), str(runs)]).stdout
+    def timed(path, g, reads=()):
+        out = run([importer, path, g, str(N_STEPS), str(STEP), str(runs), *([",".join(map(str, reads))] if reads else [])]).stdout
         *each, _, median = out.split()
         return {"median": float(median), "runs": [float(x) for x in each]}
 
-    return {"Dahlquist": timed(lib, DAHLQUIST_GUID), "MotherSubmarine": timed(submarine, guid), "gcc": gcc_version()}
+    # With a read after every step: Dahlquist's output x, MotherSubmarine's Real outputs.
+    from fmpy import read_model_description
+
+    outputs = [v.valueReference for v in read_model_description(str(REPO / "dist" / "MotherSubmarine.fmu")).modelVariables
+               if v.causality == "output" and v.type == "Real"]
+    return {"Dahlquist": timed(lib, DAHLQUIST_GUID), "MotherSubmarine": timed(submarine, guid),
+            "Dahlquist+get": timed(lib, DAHLQUIST_GUID, [1]), "MotherSubmarine+get": timed(submarine, guid, outputs),
+            "outputs": len(outputs), "gcc": gcc_version()}
 
 
 def gcc_version() -> str:
@@ -282,7 +289,12 @@ def table(m: dict, c: dict, loops: dict, acc: dict, camp: dict, alloc: dict, run
     row("Dahlquist baseline (benches/c/dahlquist.c)", ns(base), "—", "—", "1", f"runs: {', '.join(ns(x) for x in d['runs'])}; {c['gcc']}, -O2")
     s = c["MotherSubmarine"]
     row("MotherSubmarine", ns(s["median"]), f"<= the baseline ({ns(base)})", verdict(s["median"], base), f"{s['median'] / base:.1f}",
-        f"runs: {', '.join(ns(x) for x in s['runs'])}")
+        f"runs: {', '.join(ns(x) for x in s['runs'])}; a step only takes note of itself, its work is done at the first read after it")
+    dg, sg = c["Dahlquist+get"], c["MotherSubmarine+get"]
+    row("Dahlquist, fmi2DoStep and fmi2GetReal of x", ns(dg["median"]), "—", "—", f"{dg['median'] / base:.1f}",
+        f"runs: {', '.join(ns(x) for x in dg['runs'])}")
+    row(f"MotherSubmarine, fmi2DoStep and fmi2GetReal of its {c['outputs']} Real outputs", ns(sg["median"]), "—", "—",
+        f"{sg['median'] / base:.1f}", f"runs: {', '.join(ns(x) for x in sg['runs'])}; / (Dahlquist with its get): {sg['median'] / dg['median']:.1f}")
 
     section(f"(b) the Rust master (examples/cosim.rs), 300 s at 10 ms; per-FMU figures with --profile (one clock pair per call included), median of {runs} runs")
     for scenario, ctrl, goal_ctrl, goal_loop in [("paper", "UuvController", GOAL_CONTROLLER_STEP, GOAL_PAPER_LOOP_MS),

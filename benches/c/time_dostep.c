@@ -2,10 +2,12 @@
  * instantiates it with the GUID given, initialises it at its start values and times fmi2DoStep
  * through the C ABI: STEPS steps of H seconds from t = 0, timed as one run with
  * clock_gettime(CLOCK_MONOTONIC) (one clock pair per run, not per call, so that the clock's own
- * cost stays out of a figure of a few nanoseconds), RUNS runs on fresh instances. Prints one
- * line: the nanoseconds per fmi2DoStep of each run, then their median.
+ * cost stays out of a figure of a few nanoseconds), RUNS runs on fresh instances. With READS
+ * (value references, comma-separated), every step is followed by one fmi2GetReal of them, as
+ * a master that uses the outputs does, and the figure is of the pair. Prints one line: the
+ * nanoseconds per step of each run, then their median.
  *
- * Usage: time_dostep LIBRARY GUID STEPS H RUNS */
+ * Usage: time_dostep LIBRARY GUID STEPS H RUNS [READS] */
 #include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -33,9 +35,18 @@ static int by_value(const void *a, const void *b) {
 }
 
 int main(int argc, char **argv) {
-    if (argc != 6) {
-        fprintf(stderr, "usage: time_dostep LIBRARY GUID STEPS H RUNS\n");
+    if (argc != 6 && argc != 7) {
+        fprintf(stderr, "usage: time_dostep LIBRARY GUID STEPS H RUNS [READS]\n");
         return 2;
+    }
+    fmi2ValueReference reads[64];
+    fmi2Real read_values[64];
+    size_t n_reads = 0;
+    for (char *p = argc == 7 ? argv[6] : NULL; p && *p && n_reads < 64;) {
+        char *end;
+        reads[n_reads++] = (fmi2ValueReference)strtoul(p, &end, 10);
+        if (end == p) return 2;
+        p = *end == ',' ? end + 1 : end;
     }
     long steps = atol(argv[3]);
     double h = atof(argv[4]);
@@ -51,6 +62,7 @@ int main(int argc, char **argv) {
     fmi2EnterInitializationModeTYPE *enter = (fmi2EnterInitializationModeTYPE *)need(lib, "fmi2EnterInitializationMode");
     fmi2ExitInitializationModeTYPE *leave = (fmi2ExitInitializationModeTYPE *)need(lib, "fmi2ExitInitializationMode");
     fmi2DoStepTYPE *do_step = (fmi2DoStepTYPE *)need(lib, "fmi2DoStep");
+    fmi2GetRealTYPE *get_real = (fmi2GetRealTYPE *)need(lib, "fmi2GetReal");
     fmi2TerminateTYPE *terminate = (fmi2TerminateTYPE *)need(lib, "fmi2Terminate");
     fmi2FreeInstanceTYPE *free_instance = (fmi2FreeInstanceTYPE *)need(lib, "fmi2FreeInstance");
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
@@ -66,6 +78,10 @@ int main(int argc, char **argv) {
         for (long k = 0; k < steps; k++) {
             if (do_step(c, (double)k * h, h, fmi2True) != fmi2OK) {
                 fprintf(stderr, "time_dostep: fmi2DoStep failed at step %ld\n", k);
+                return 1;
+            }
+            if (n_reads && get_real(c, reads, n_reads, read_values) != fmi2OK) {
+                fprintf(stderr, "time_dostep: fmi2GetReal failed at step %ld\n", k);
                 return 1;
             }
         }
