@@ -119,58 +119,97 @@ pub enum Slot {
 /// One instance, version-neutral.
 pub struct Instance<M: Model> {
     pub core: Core<M>,
-    /// The values before a computation that may fail, so that a failure puts them back
-    /// (allocated once: a step allocates nothing).
-    scratch: Values,
+    /// The indices of the values a model computes (neither parameters nor inputs): the only
+    /// ones a step or an update of the outputs writes ([`Model::do_step`]).
+    computed: Box<[usize]>,
+    /// The computed values before a computation that may fail, so that a failure puts them
+    /// back (allocated once: a step allocates nothing).
+    scratch: Box<[f64]>,
 }
 
 impl<M: Model> Default for Instance<M> {
     fn default() -> Self {
-        Instance { core: Core::fresh(), scratch: Values::start(M::variables()) }
+        let computed: Box<[usize]> = M::variables().iter().enumerate().filter(|(_, v)| is_computed(v)).map(|(i, _)| i).collect();
+        Instance { core: Core::fresh(), scratch: vec![0.0; computed.len()].into(), computed }
+    }
+}
+
+fn is_computed(var: &Variable) -> bool {
+    !matches!(var.causality, Causality::Parameter | Causality::Input)
+}
+
+/// Puts the computed values aside into `scratch`.
+fn back_up(values: &Values, computed: &[usize], scratch: &mut [f64]) {
+    let all = values.as_slice();
+    for (kept, &i) in scratch.iter_mut().zip(computed) {
+        *kept = all[i];
+    }
+}
+
+/// Puts back what [`back_up`] put aside.
+fn put_back(values: &mut Values, computed: &[usize], scratch: &[f64]) {
+    let all = values.as_mut_slice();
+    for (&kept, &i) in scratch.iter().zip(computed) {
+        all[i] = kept;
+    }
+}
+
+/// Every computed value (at `computed`) must be finite: an FMU never reports OK with a NaN.
+fn check_computed<M: Model>(values: &Values, computed: &[usize]) -> Result<(), ModelError> {
+    let all = values.as_slice();
+    match computed.iter().find(|&&i| !all[i].is_finite()) {
+        None => Ok(()),
+        Some(&i) => Err(ModelError::Error(format!("{} became {}", M::variables()[i].name, all[i]))),
     }
 }
 
 /// The variable at `idx`, if it is of type `ty`.
+#[inline]
 pub fn variable<M: Model>(idx: usize, ty: VarType) -> Result<&'static Variable, String> {
-    let vars = M::variables();
-    let var = vars.get(idx).ok_or_else(|| format!("unknown value reference {idx} (this model has 0..{})", vars.len()))?;
-    if var.ty != ty {
-        return Err(format!("value reference {idx} ({}) has type {}, not {}", var.name, var.ty.name(), ty.name()));
+    match M::variables().get(idx) {
+        Some(var) if var.ty == ty => Ok(var),
+        _ => Err(not_a_variable::<M>(idx, ty)),
     }
-    Ok(var)
+}
+
+#[cold]
+fn not_a_variable<M: Model>(idx: usize, ty: VarType) -> String {
+    let vars = M::variables();
+    match vars.get(idx) {
+        None => format!("unknown value reference {idx} (this model has 0..{})", vars.len()),
+        Some(var) => format!("value reference {idx} ({}) has type {}, not {}", var.name, var.ty.name(), ty.name()),
+    }
 }
 
 /// A new value checked against its declaration (finite, within min and max).
+#[inline]
 pub fn check_value(var: &Variable, value: f64) -> Result<(), String> {
-    if !value.is_finite() {
-        return Err(format!("{} = {value} refused: not a finite number", var.name));
+    let within = value.is_finite() && var.min.is_none_or(|min| value >= min) && var.max.is_none_or(|max| value <= max);
+    if within {
+        Ok(())
+    } else {
+        Err(refused_value(var, value))
     }
-    if let Some(min) = var.min.filter(|&min| value < min) {
-        return Err(format!("{} = {value} refused: below its minimum {min}", var.name));
-    }
-    if let Some(max) = var.max.filter(|&max| value > max) {
-        return Err(format!("{} = {value} refused: above its maximum {max}", var.name));
-    }
-    Ok(())
 }
 
-/// Every computed value must be finite: an FMU never reports OK with a NaN.
-pub fn check_outputs<M: Model>(values: &Values) -> Result<(), ModelError> {
-    for (var, &x) in M::variables().iter().zip(values.as_slice()) {
-        if !x.is_finite() && !matches!(var.causality, Causality::Parameter | Causality::Input) {
-            return Err(ModelError::Error(format!("{} became {x}", var.name)));
-        }
+#[cold]
+fn refused_value(var: &Variable, value: f64) -> String {
+    if !value.is_finite() {
+        format!("{} = {value} refused: not a finite number", var.name)
+    } else if var.min.is_some_and(|min| value < min) {
+        format!("{} = {value} refused: below its minimum {}", var.name, var.min.unwrap_or_default())
+    } else {
+        format!("{} = {value} refused: above its maximum {}", var.name, var.max.unwrap_or_default())
     }
-    Ok(())
 }
 
 /// A model step with its outputs checked: OK only with every output finite; a discarded step
 /// (the model and its outputs at the last successful time) only with those finite too, else it
 /// is an error.
-fn checked_step<M: Model>(model: &mut M, values: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
+fn checked_step<M: Model>(model: &mut M, values: &mut Values, computed: &[usize], t: f64, h: f64) -> Result<(), ModelError> {
     match model.do_step(values, t, h) {
-        Ok(()) => check_outputs::<M>(values),
-        Err(discard @ ModelError::Discard { .. }) => check_outputs::<M>(values).and(Err(discard)),
+        Ok(()) => check_computed::<M>(values, computed),
+        Err(discard @ ModelError::Discard { .. }) => check_computed::<M>(values, computed).and(Err(discard)),
         Err(e) => Err(e),
     }
 }
@@ -267,7 +306,7 @@ impl<M: Model> Instance<M> {
             return Ok(());
         }
         let core = &mut self.core;
-        self.scratch.as_mut_slice().copy_from_slice(core.values.as_slice());
+        back_up(&core.values, &self.computed, &mut self.scratch);
         let result = match core.phase {
             Phase::Initialization => core.model.initialize(&mut core.values, core.start_time),
             Phase::Step | Phase::StepDiscarded | Phase::Terminated | Phase::Error if core.after_step => {
@@ -279,10 +318,10 @@ impl<M: Model> Instance<M> {
             // Nothing may be read before initialisation, or after a panic.
             Phase::Instantiated | Phase::Fatal => return Ok(()),
         }
-        .and_then(|()| check_outputs::<M>(&core.values));
+        .and_then(|()| check_computed::<M>(&core.values, &self.computed));
         match result {
             Ok(()) => (core.dirty, core.after_step) = (false, false),
-            Err(_) => core.values.as_mut_slice().copy_from_slice(self.scratch.as_slice()),
+            Err(_) => put_back(&mut core.values, &self.computed, &self.scratch),
         }
         result
     }
@@ -377,8 +416,8 @@ impl<M: Model> Instance<M> {
             // The step writes no value: nothing to back up, nothing to check yet.
             core.model.do_step(&mut core.values, now, h)
         } else {
-            self.scratch.as_mut_slice().copy_from_slice(core.values.as_slice());
-            checked_step(&mut core.model, &mut core.values, now, h)
+            back_up(&core.values, &self.computed, &mut self.scratch);
+            checked_step(&mut core.model, &mut core.values, &self.computed, now, h)
         };
         match result {
             Ok(()) => {
@@ -399,7 +438,7 @@ impl<M: Model> Instance<M> {
             }
             Err(ModelError::Error(message)) => {
                 if !M::DEFERS_STEP {
-                    core.values.as_mut_slice().copy_from_slice(self.scratch.as_slice());
+                    put_back(&mut core.values, &self.computed, &self.scratch);
                 }
                 core.phase = Phase::Error;
                 Err(Fail::Error(format!("step from t = {now} with h = {h} failed: {message}")))

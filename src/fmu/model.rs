@@ -128,7 +128,9 @@ pub trait Model: Clone + Send + 'static {
     /// Advance from `t` to `t + h` with the inputs in `values` held, and write the outputs.
     /// On [`ModelError::Error`] the model's own state must be left as it was at `t` (the
     /// layer puts the values back); on [`ModelError::Discard`] it is the state at the last
-    /// successful time.
+    /// successful time. Here and in the other computations, a model writes only the values it
+    /// computes (outputs and locals), never a parameter or an input: those are what the layer
+    /// backs up and checks.
     fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), ModelError>;
 
     /// The internal step that sets the work of one [`Model::do_step`], and the name of the
