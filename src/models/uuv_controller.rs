@@ -209,11 +209,6 @@ pub struct UuvController {
 }
 
 impl UuvController {
-    fn evaluate(&self, inp: &Inputs, x: &StateVector, t: f64) -> Result<Output, ModelError> {
-        let state = ControllerState::from_vector(x);
-        self.law.evaluate(inp, &state, &RateSource::Estimated).map_err(|e| ModelError::Error(format!("at t = {t}: {e}")))
-    }
-
     /// The rate of an evaluation; with the RBF off, the weights do not move.
     fn rate_of(&self, inputs: &Inputs, out: &Output) -> Rate {
         let mut state_dot = out.state_dot;
@@ -224,7 +219,11 @@ impl UuvController {
     }
 
     fn rate(&self, inputs: &Inputs, x: &StateVector, t: f64) -> Result<Rate, ModelError> {
-        Ok(self.rate_of(inputs, &self.evaluate(inputs, x, t)?))
+        // The law's output read where it lies (not moved into another Result: it is large).
+        match self.law.evaluate(inputs, &ControllerState::from_vector(x), &RateSource::Estimated) {
+            Ok(out) => Ok(self.rate_of(inputs, &out)),
+            Err(e) => Err(ModelError::Error(format!("at t = {t}: {e}"))),
+        }
     }
 
     /// The state from `t` to `t + h` with the inputs `held` (the target extrapolated, see
@@ -301,7 +300,10 @@ impl UuvController {
 
     fn write_outputs(&mut self, values: &mut Values, t: f64) -> Result<(), ModelError> {
         let inp = inputs(values);
-        let out = self.evaluate(&inp, &self.x, t)?;
+        let out = match self.law.evaluate(&inp, &ControllerState::from_vector(&self.x), &RateSource::Estimated) {
+            Ok(out) => out,
+            Err(e) => return Err(ModelError::Error(format!("at t = {t}: {e}"))),
+        };
         self.first = Some(self.rate_of(&inp, &out));
         let s = &out.signals;
         let n = NEURONS;

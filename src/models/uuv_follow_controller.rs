@@ -185,7 +185,11 @@ impl UuvFollowController {
         };
         let s = sample(values);
         let out = if measure { law.evaluate(&s, &self.x, t) } else { law.evaluate_predicted(&s, &self.x, t) };
-        let out: PracticalOutput = out.map_err(|e| ModelError::Error(format!("at t = {t}: {e}")))?;
+        // Taken out of the law's Result where it lies (not moved into another Result: it is large).
+        let out: PracticalOutput = match out {
+            Ok(out) => out,
+            Err(e) => return Err(ModelError::Error(format!("at t = {t}: {e}"))),
+        };
         let sig = &out.signals;
         let none = TargetEstimate { p: Vector2::zeros(), v: Vector2::zeros(), a: Vector2::zeros() };
         let (reference, estimate) = (sig.target.unwrap_or(none), sig.estimate.unwrap_or(none));
@@ -258,15 +262,18 @@ target estimate from position samples (a Kalman filter) or acoustic fixes (a ban
         // Without a read since the inputs were set, the outputs at t are computed (and checked)
         // here, as a read would have.
         let s = sample(values);
-        let cached = |m: &Option<(Sample, f64, PracticalOutput)>| m.filter(|(at, when, _)| same_point(&(*at, *when), &(s, t))).map(|(_, _, out)| out);
-        let out = match cached(&self.measured) {
-            Some(out) => out,
-            None => {
-                self.write_outputs(values, t, true)?;
-                cached(&self.measured).ok_or_else(|| ModelError::Error(format!("at t = {t}: an output became non-finite")))?
+        // The evaluation is used where it lies (it is large): not copied out of the cache.
+        let cached = |m: &Option<(Sample, f64, PracticalOutput)>| m.as_ref().is_some_and(|(at, when, _)| same_point(&(*at, *when), &(s, t)));
+        if !cached(&self.measured) {
+            self.write_outputs(values, t, true)?;
+            if !cached(&self.measured) {
+                return Err(ModelError::Error(format!("at t = {t}: an output became non-finite")));
             }
+        }
+        let (Some(law), Some((_, _, out))) = (&self.law, self.measured.as_ref()) else {
+            return Err(ModelError::Error(format!("at t = {t}: no evaluation to step from")));
         };
-        self.x = self.law.as_ref().expect("checked above").advance(&out, h);
+        self.x = law.advance(out, h);
         *self.measured = None;
         Ok(())
     }
