@@ -12,19 +12,53 @@ const EOCD_SIGNATURE: u32 = 0x0605_4b50;
 const CENTRAL_SIGNATURE: u32 = 0x0201_4b50;
 const LOCAL_SIGNATURE: u32 = 0x0403_4b50;
 
-/// CRC-32 (IEEE 802.3, the ZIP one).
-pub fn crc32(data: &[u8]) -> u32 {
-    let mut table = [0u32; 256];
-    for (i, entry) in table.iter_mut().enumerate() {
+/// The reflected polynomial of CRC-32 (IEEE 802.3, the ZIP one).
+const CRC32_POLY: u32 = 0xEDB8_8320;
+
+/// The tables of slicing-by-8, built once at compile time: `CRC32_TABLES[0][b]` is the CRC
+/// register's update for the byte b (the classic bytewise table), `CRC32_TABLES[k][b]` the same
+/// byte followed by k zero bytes, so eight bytes fold in with eight lookups at once.
+const CRC32_TABLES: [[u32; 256]; 8] = {
+    let mut t = [[0u32; 256]; 8];
+    let mut i = 0;
+    while i < 256 {
         let mut c = i as u32;
-        for _ in 0..8 {
-            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+        let mut bit = 0;
+        while bit < 8 {
+            c = if c & 1 != 0 { CRC32_POLY ^ (c >> 1) } else { c >> 1 };
+            bit += 1;
         }
-        *entry = c;
+        t[0][i] = c;
+        i += 1;
     }
+    let mut k = 1;
+    while k < 8 {
+        let mut i = 0;
+        while i < 256 {
+            let prev = t[k - 1][i];
+            t[k][i] = (prev >> 8) ^ t[0][(prev & 0xFF) as usize];
+            i += 1;
+        }
+        k += 1;
+    }
+    t
+};
+
+/// CRC-32 (IEEE 802.3, the ZIP one), eight bytes at a time: the importer checks every entry it
+/// extracts, megabytes per FMU.
+pub fn crc32(data: &[u8]) -> u32 {
+    let t = &CRC32_TABLES;
+    let byte = |x: u32, shift: u32| ((x >> shift) & 0xFF) as usize;
     let mut crc = 0xFFFF_FFFFu32;
-    for &b in data {
-        crc = table[((crc ^ b as u32) & 0xFF) as usize] ^ (crc >> 8);
+    let mut blocks = data.chunks_exact(8);
+    for b in &mut blocks {
+        let lo = crc ^ u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+        let hi = u32::from_le_bytes([b[4], b[5], b[6], b[7]]);
+        crc = t[7][byte(lo, 0)] ^ t[6][byte(lo, 8)] ^ t[5][byte(lo, 16)] ^ t[4][byte(lo, 24)]
+            ^ t[3][byte(hi, 0)] ^ t[2][byte(hi, 8)] ^ t[1][byte(hi, 16)] ^ t[0][byte(hi, 24)];
+    }
+    for &b in blocks.remainder() {
+        crc = t[0][byte(crc ^ b as u32, 0)] ^ (crc >> 8);
     }
     crc ^ 0xFFFF_FFFF
 }
@@ -218,6 +252,47 @@ mod tests {
     #[test]
     fn crc32_of_known_string() {
         assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+    }
+
+    /// The bytewise CRC-32 this module shipped before (its table rebuilt on every call): what
+    /// the sliced version must reproduce.
+    fn crc32_bytewise(data: &[u8]) -> u32 {
+        let mut table = [0u32; 256];
+        for (i, entry) in table.iter_mut().enumerate() {
+            let mut c = i as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+            }
+            *entry = c;
+        }
+        let mut crc = 0xFFFF_FFFFu32;
+        for &b in data {
+            crc = table[((crc ^ b as u32) & 0xFF) as usize] ^ (crc >> 8);
+        }
+        crc ^ 0xFFFF_FFFF
+    }
+
+    #[test]
+    fn crc32_eight_bytes_at_a_time_is_the_bytewise_crc() {
+        // A megabyte of xorshift noise, longer than any entry of an FMU of ours; every length
+        // up to 64 and every start within a block, so the tail and unaligned starts are covered.
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        let data: Vec<u8> = (0..1 << 20)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                (x >> 32) as u8
+            })
+            .collect();
+        assert_eq!(crc32(&data), crc32_bytewise(&data));
+        for start in 0..8 {
+            for len in 0..64 {
+                let s = &data[start..start + len];
+                assert_eq!(crc32(s), crc32_bytewise(s), "start {start}, length {len}");
+            }
+        }
+        assert_eq!(crc32(&[]), 0);
     }
 
     #[test]
