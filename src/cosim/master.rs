@@ -447,26 +447,50 @@ impl Run {
     }
 }
 
+/// The FMUs a process has loaded, each archive once (extracted and opened on first use): the
+/// runs of a batch share them, each on fresh instances.
+#[derive(Default)]
+pub struct Fmus {
+    loaded: Vec<(PathBuf, Fmu)>,
+}
+
+impl Fmus {
+    /// The FMU of each unit, in [`ROLES`]' order, loaded if it is not yet.
+    pub fn get(&mut self, paths: &[PathBuf; 3]) -> Result<[Fmu; 3], String> {
+        let mut get = |i: usize| {
+            let path = &paths[i];
+            if let Some((_, fmu)) = self.loaded.iter().find(|(p, _)| p == path) {
+                return Ok(fmu.clone());
+            }
+            if !path.is_file() {
+                return Err(format!("{} is missing: run `cargo run --release -p fmu-build` first (or give --dist)", path.display()));
+            }
+            let fmu = Fmu::load(path).map_err(|e| e.to_string())?;
+            self.loaded.push((path.clone(), fmu.clone()));
+            Ok(fmu)
+        };
+        Ok([get(TARGET)?, get(PLANT)?, get(CONTROLLER)?])
+    }
+}
+
 /// Loads the FMU of each unit, in [`ROLES`]' order.
 pub fn load(paths: &[PathBuf; 3]) -> Result<[Fmu; 3], String> {
-    let load = |i: usize| {
-        let path = &paths[i];
-        if !path.is_file() {
-            return Err(format!("{} is missing: run `cargo run --release -p fmu-build` first (or give --dist)", path.display()));
-        }
-        Fmu::load(path).map_err(|e| e.to_string())
-    };
-    Ok([load(TARGET)?, load(PLANT)?, load(CONTROLLER)?])
+    Fmus::default().get(paths)
 }
 
 /// The closed loop of the FMUs at `paths` ([`Setup::fmu_paths`]) over N = `n_steps` steps of
 /// `setup.step` from t = 0, every row recorded. A failure after initialisation ends the run as
 /// [`Run::diverged`]; one before it is an error.
 pub fn run(paths: &[PathBuf; 3], n_steps: usize, setup: &Setup) -> Result<Run, String> {
-    let fmus = load(paths)?;
-    let mut lp = ClosedLoop::initialise(&fmus, setup)?;
+    run_on(&load(paths)?, n_steps, setup, Vec::new())
+}
+
+/// [`run`] on fresh instances of `fmus`, the rows recorded in `rows` (a buffer of an earlier
+/// run, reused: every value is written before it is read).
+pub fn run_on<F: Instantiate>(fmus: &[F; 3], n_steps: usize, setup: &Setup, mut rows: Vec<f64>) -> Result<Run, String> {
+    let mut lp = ClosedLoop::initialise(fmus, setup)?;
     let columns = lp.columns().to_vec();
-    let mut rows = vec![0.0f64; (n_steps + 1) * columns.len()];
+    rows.resize((n_steps + 1) * columns.len(), 0.0);
     let clock = Instant::now();
     let result = (|| {
         for (k, row) in rows.chunks_exact_mut(columns.len()).enumerate() {

@@ -177,7 +177,9 @@ struct Loaded {
     dir: UnpackDir,
 }
 
-/// A loaded FMU: its extracted files, its model description and its shared library.
+/// A loaded FMU: its extracted files, its model description and its shared library. A clone is
+/// another handle on the same loaded FMU (one extraction, one `dlopen`).
+#[derive(Clone)]
 pub struct Fmu {
     loaded: Rc<Loaded>,
 }
