@@ -7,8 +7,12 @@
 //!   makes on a unit;
 //! - [`metrics`]: what a run measured (RMS and envelope of the UUV-submarine distance, the
 //!   forces' peaks), as a JSON line;
-//! - [`linked`]: the models as units of the master without an FMU archive (benchmarks, tests).
+//! - [`linked`]: the models as units of the master without an FMU archive (benchmarks, tests);
+//! - [`cli`]: the command line of examples/cosim.rs and what one run prints; [`batch`]: many
+//!   runs in one process, the FMUs loaded once.
 
+pub mod batch;
+pub mod cli;
 pub mod linked;
 pub mod master;
 pub mod metrics;
