@@ -103,74 +103,99 @@ impl Columns {
         (r[self.x] - r[self.x_r]).hypot(r[self.y] - r[self.y_r])
     }
 
-    /// The RMS of the distance over the rows with a time in [a, b]; None if there is none.
-    fn rms_distance(&self, rows: &[&[f64]], window: (f64, f64)) -> Option<f64> {
-        self.rms_of(rows, window, |r| self.distance(r))
+    /// The RMS of `f` over the rows with a time in [a, b]; None if there is none.
+    fn rms_of(&self, run: &Run, (a, b): (f64, f64), f: impl Fn(&[f64]) -> f64) -> Option<f64> {
+        let mut rms = Rms::default();
+        for r in run.rows().filter(|r| r[self.t] >= a && r[self.t] <= b) {
+            rms.add(f(r));
+        }
+        rms.value()
+    }
+}
+
+/// A root mean square taken as the rows go by: the squares summed in row order, as a sum over
+/// the collected window would add them, so the result is the same to the bit.
+#[derive(Default)]
+struct Rms {
+    sum: f64,
+    n: usize,
+}
+
+impl Rms {
+    fn add(&mut self, d: f64) {
+        self.sum += d * d;
+        self.n += 1;
     }
 
-    /// The RMS of `f` over the rows with a time in [a, b]; None if there is none.
-    fn rms_of(&self, rows: &[&[f64]], (a, b): (f64, f64), f: impl Fn(&[f64]) -> f64) -> Option<f64> {
-        let window: Vec<f64> = rows.iter().filter(|r| r[self.t] >= a && r[self.t] <= b).map(|r| f(r)).collect();
-        (!window.is_empty()).then(|| (window.iter().map(|d| d * d).sum::<f64>() / window.len() as f64).sqrt())
+    /// None without a sample.
+    fn value(&self) -> Option<f64> {
+        (self.n > 0).then(|| (self.sum / self.n as f64).sqrt())
     }
 }
 
 /// The final UUV-submarine distance and its RMS over `window` (NaN where there are no rows).
 pub fn distance_summary(run: &Run, window: (f64, f64)) -> Result<(f64, f64), String> {
     let c = Columns::of(run)?;
-    let rows: Vec<&[f64]> = run.rows().collect();
-    let final_distance = rows.last().map(|r| c.distance(r)).unwrap_or(f64::NAN);
-    Ok((final_distance, c.rms_distance(&rows, window).unwrap_or(f64::NAN)))
+    let final_distance = run.rows().last().map_or(f64::NAN, |r| c.distance(r));
+    Ok((final_distance, c.rms_of(run, window, |r| c.distance(r)).unwrap_or(f64::NAN)))
 }
 
-/// The metrics of a run that completed.
+/// The metrics of a run that completed. One pass over the rows for the figures every run has
+/// (each row's distance computed once): the runs of a campaign spend milliseconds here.
 pub fn measure(run: &Run, m: &Settings) -> Result<Metrics, String> {
     let c = Columns::of(run)?;
     let (tu, tr) = (run.column("tau_u")?, run.column("tau_r")?);
-    let t = c.t;
-    let rows: Vec<&[f64]> = run.rows().collect();
     if !(m.envelope_bin > 0.0 && m.envelope_bin.is_finite()) {
         return Err(format!("an envelope bin of {} s: must be positive", m.envelope_bin));
     }
     let (a, b) = m.rms_window;
-    let rms = c.rms_distance(&rows, m.rms_window).ok_or_else(|| format!("--rms-window {a},{b} holds no communication point"))?;
-    let max_abs = |col: usize, after: f64| rows.iter().filter(|r| r[t] >= after).map(|r| r[col].abs()).fold(0.0, f64::max);
-    let late: Vec<&&[f64]> = rows.iter().filter(|r| r[t] >= LIMIT_AFTER).collect();
-    let at_limit = match m.tau_r_limit {
-        Some(limit) if !late.is_empty() => Some(late.iter().filter(|r| r[tr].abs() >= limit).count() as f64 / late.len() as f64),
-        _ => None,
-    };
-    let n_bins = ((rows.last().map_or(0.0, |r| r[t]) / m.envelope_bin).ceil() as usize).max(1);
-    let mut envelope = [vec![0.0f64; n_bins], vec![0.0f64; n_bins], vec![0.0f64; n_bins]];
-    for r in &rows {
-        let i = ((r[t] / m.envelope_bin) as usize).min(n_bins - 1);
-        for (e, value) in envelope.iter_mut().zip([r[tu].abs(), r[tr].abs(), c.distance(r)]) {
-            e[i] = e[i].max(value);
+    let n_bins = ((run.rows().last().map_or(0.0, |r| r[c.t]) / m.envelope_bin).ceil() as usize).max(1);
+    let (mut tau_u, mut tau_r, mut distance) = (vec![0.0f64; n_bins], vec![0.0f64; n_bins], vec![0.0f64; n_bins]);
+    let (mut rms, mut final_distance, mut max_distance) = (Rms::default(), f64::NAN, 0.0f64);
+    // max |tau_u|, |tau_r| over the run, then after PEAKS_AFTER.
+    let mut peaks = [0.0f64; 4];
+    let (mut late, mut at_limit) = (0usize, 0usize);
+    for r in run.rows() {
+        let (t, d, u, q) = (r[c.t], c.distance(r), r[tu].abs(), r[tr].abs());
+        if t >= a && t <= b {
+            rms.add(d);
         }
+        (final_distance, max_distance) = (d, max_distance.max(d));
+        (peaks[0], peaks[1]) = (peaks[0].max(u), peaks[1].max(q));
+        if t >= PEAKS_AFTER {
+            (peaks[2], peaks[3]) = (peaks[2].max(u), peaks[3].max(q));
+        }
+        if t >= LIMIT_AFTER {
+            late += 1;
+            at_limit += m.tau_r_limit.is_some_and(|limit| q >= limit) as usize;
+        }
+        let i = ((t / m.envelope_bin) as usize).min(n_bins - 1);
+        (tau_u[i], tau_r[i], distance[i]) = (tau_u[i].max(u), tau_r[i].max(q), distance[i].max(d));
     }
-    let [tau_u, tau_r, distance] = envelope;
+    let rms = rms.value().ok_or_else(|| format!("--rms-window {a},{b} holds no communication point"))?;
     let mut rms_distance = BTreeMap::new();
     for (xc, yc) in &m.rms_distances {
         let (xi, yi) = (run.column(xc)?, run.column(yc)?);
-        let rms = c.rms_of(&rows, m.rms_window, |r| (r[xi] - r[c.x_r]).hypot(r[yi] - r[c.y_r]));
+        let rms = c.rms_of(run, m.rms_window, |r| (r[xi] - r[c.x_r]).hypot(r[yi] - r[c.y_r]));
         rms_distance.insert(format!("{xc},{yc}"), rms.unwrap_or(f64::NAN));
     }
     let mut max_abs_after = BTreeMap::new();
     for (col, after) in &m.max_abs_after {
-        max_abs_after.insert(format!("{col},{after}"), max_abs(run.column(col)?, *after));
+        let i = run.column(col)?;
+        max_abs_after.insert(format!("{col},{after}"), run.rows().filter(|r| r[c.t] >= *after).map(|r| r[i].abs()).fold(0.0, f64::max));
     }
     Ok(Metrics {
         diverged: false,
         rms,
         rms_window: m.rms_window,
-        final_distance: rows.last().map_or(f64::NAN, |r| c.distance(r)),
-        max_distance: rows.iter().map(|r| c.distance(r)).fold(0.0, f64::max),
-        max_tau_u: max_abs(tu, f64::NEG_INFINITY),
-        max_tau_r: max_abs(tr, f64::NEG_INFINITY),
-        max_tau_u_after_5: max_abs(tu, PEAKS_AFTER),
-        max_tau_r_after_5: max_abs(tr, PEAKS_AFTER),
+        final_distance,
+        max_distance,
+        max_tau_u: peaks[0],
+        max_tau_r: peaks[1],
+        max_tau_u_after_5: peaks[2],
+        max_tau_r_after_5: peaks[3],
         tau_r_limit: m.tau_r_limit,
-        at_limit_after_30: at_limit,
+        at_limit_after_30: (m.tau_r_limit.is_some() && late > 0).then(|| at_limit as f64 / late as f64),
         loop_ms: run.loop_time.as_secs_f64() * 1e3,
         envelope: Envelope { bin: m.envelope_bin, tau_u, tau_r, distance },
         rms_distance,
