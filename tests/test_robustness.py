@@ -1,11 +1,13 @@
 """The robustness campaign (examples/robustness.py) on a small scale: 20 draws of 100 s through a
-dask LocalCluster, the Rust master's metrics against its own CSV, divergence as a verdict.
+dask LocalCluster, the Rust master's metrics against its own CSV, divergence as a verdict, and
+its batch mode (several draws in one process) against one process per draw.
 
 The full campaign (1000 draws of 300 s, docs/robustness.md) is not run here; this runs the same
 code on a short scenario: the RMS window is [stop/3, stop] = [33.3, 100] s.
 """
 
 import json
+import re
 import subprocess
 import sys
 
@@ -138,6 +140,66 @@ def test_metrics_are_those_of_the_recorded_run(cosim, dist, tmp_path):
     bins = np.minimum((t / 1.0).astype(int), int(STOP) - 1)
     assert m["envelope"]["tau_r"] == [tau_r[bins == i].max() for i in range(int(STOP))]
     assert m["envelope"]["distance"] == [d[bins == i].max() for i in range(int(STOP))]
+
+
+# The loop's wall time: the one field of a metrics line that differs between two runs of a draw.
+LOOP_MS = re.compile(r'"loop_ms":[-+.e0-9]+,')
+
+
+def preset_runs(dist, name, n):
+    """The master's common options of a preset and the first n draws' own arguments, as the campaign gives them."""
+    params = robustness.uncertain_parameters(robustness.model_description(dist, "UuvPlant"))
+    scenario = robustness.uuv_loop.load_scenarios()[robustness.SCENARIO]
+    loop, settings = robustness.preset_loop(name, scenario)
+    controller_md = robustness.model_description(dist, robustness.controller_of(loop))
+    threshold = robustness.tau_r_threshold(settings, controller_md)
+    common = robustness.base_args(scenario, loop, settings, STOP, robustness.PLANT_H_MAX, threshold)
+    return common, [robustness.draw_args(params, row) for row in robustness.draw_factors(n, [p for p, _ in params])]
+
+
+def run_batch_process(cosim, dist, common, draws):
+    lines = "".join(json.dumps(d) + "\n" for d in draws)
+    return subprocess.run([str(cosim), "--dist", str(dist), *common, "--batch", "-"], input=lines, capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.parametrize("preset", list(robustness.PRESETS))
+def test_a_batch_prints_the_lines_of_one_process_per_draw(cosim, dist, preset):
+    """Draws through one batch process (the FMUs loaded once, instantiated per run) give, byte for
+    byte, the lines of the same draws each run in a process of its own; a diverged draw too."""
+    common, draws = preset_runs(dist, preset, 4)
+    draws.insert(2, draws[0] + ["--set", "plant.fc_gain=1e5"])  # lost on the way: a verdict
+    out = run_batch_process(cosim, dist, common, draws)
+    assert out.returncode == 0, out.stderr
+    alone = []
+    for d in draws:
+        one = run_master(cosim, dist, *common, *d)
+        assert one.returncode == 0, one.stderr
+        alone.append(LOOP_MS.sub("", one.stdout.strip()))
+    assert [LOOP_MS.sub("", line) for line in out.stdout.splitlines()] == alone
+    assert json.loads(alone[2])["diverged"] is True and not json.loads(alone[1])["diverged"]
+
+
+def test_a_failed_run_of_a_batch_is_its_line_and_fails_the_task(cosim, dist):
+    """A run that fails before its loop prints a failure line in its place, the others run, the
+    batch exits 1; the campaign's task raises, naming the draw."""
+    common, draws = preset_runs(dist, "paper", 2)
+    bad = [draws[0], ["--set", "plant.m=-1"], draws[1]]
+    out = run_batch_process(cosim, dist, common, bad)
+    assert out.returncode == 1
+    lines = [json.loads(line) for line in out.stdout.splitlines()]
+    assert len(lines) == 3 and not lines[0]["diverged"] and not lines[2]["diverged"]
+    assert lines[1]["failed"] is True and lines[1]["run"] == 2 and "m = -1 refused: below its minimum" in lines[1]["error"], lines[1]
+    assert "cosim: run 2: UuvPlant: fmi2SetReal(m) at t = 0 s" in out.stderr
+    with pytest.raises(RuntimeError, match=r"draw 8 \(--set plant.m=-1\): UuvPlant: fmi2SetReal\(m\)"):
+        robustness.run_batch(str(cosim), str(dist), common, 7, bad)
+    runs = robustness.run_batch(str(cosim), str(dist), common, 0, draws)
+    assert [r["rms"] for r in runs] == [lines[0]["rms"], lines[2]["rms"]]
+    assert all(r["cpu_s"] == runs[0]["cpu_s"] > 0 for r in runs), "each run's share of the process's CPU"
+
+
+def test_chunks_cover_the_draws_in_order():
+    assert robustness.chunks(45, 20) == [(0, 20), (20, 40), (40, 45)]
+    assert robustness.chunks(3, 20) == [(0, 3)] and robustness.chunks(0, 20) == []
 
 
 def test_divergence_is_a_verdict(cosim, dist):
