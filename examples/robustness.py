@@ -84,6 +84,11 @@ FMUS = ("MotherSubmarine", "UuvPlant", "UuvController", "UuvFollowController")
 # Draws per task (one master process, the FMUs loaded once): a process start and three FMU loads
 # cost about 20 ms, a run 45-90 ms; 20 draws (1-2 s) keep that near 1 %, and the last tasks short.
 CHUNK = 20
+# The LocalCluster's own upkeep, sampled at dask's defaults every 10-100 ms (the workers' statistical
+# profiler, the event-loop tick, the system and memory monitors), took 0.12 of a core while idle;
+# at these 0.01. No dashboard shows them here, and a worker's memory is a few tens of MB.
+QUIET_CLUSTER = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
+                 "distributed.admin.system-monitor.interval": "5s", "distributed.worker.memory.monitor-interval": "1s"}
 
 
 class PresetUnavailable(Exception):
@@ -273,9 +278,11 @@ def build_cosim() -> pathlib.Path:
 def start_client(scheduler: str | None, n_workers: int | None = None):
     """A dask.distributed Client of the scheduler, or of a new LocalCluster (1 thread per worker
     process), which closes with the client (stop_client)."""
+    import dask
     from distributed import Client, LocalCluster
     if scheduler:
         return Client(scheduler)
+    dask.config.set(QUIET_CLUSTER)
     cluster = LocalCluster(n_workers=n_workers or os.cpu_count(), threads_per_worker=1, processes=True,
                            dashboard_address=None, silence_logs=logging.WARNING)
     return Client(cluster)
