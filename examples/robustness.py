@@ -82,8 +82,9 @@ UPLOAD_DIR = "uuv-campaign"
 # The FMUs of the presets' loops, which a campaign copies and uploads.
 FMUS = ("MotherSubmarine", "UuvPlant", "UuvController", "UuvFollowController")
 # Draws per task (one master process, the FMUs loaded once): a process start and three FMU loads
-# cost about 20 ms, a run 45-90 ms; 20 draws (1-2 s) keep that near 1 %, and the last tasks short.
-CHUNK = 20
+# cost about 20 ms, a run 45-90 ms, so 20 draws (1-2 s) keep that near 1 %; the last tasks shrink
+# to MIN_CHUNK (chunks()), so that the workers finish a preset together.
+CHUNK, MIN_CHUNK = 20, 2
 # The LocalCluster's own upkeep, sampled at dask's defaults every 10-100 ms (the workers' statistical
 # profiler, the event-loop tick, the system and memory monitors), took 0.12 of a core while idle;
 # at these 0.01. No dashboard shows them here, and a worker's memory is a few tens of MB.
@@ -238,18 +239,21 @@ def run_batch(cosim: str | None, dist: str | None, common: list[str], first: int
     return results
 
 
-def chunks(n: int, size: int) -> list[tuple[int, int]]:
-    """(first, stop) of consecutive chunks of at most `size` of n draws, in order."""
-    return [(i, min(i + size, n)) for i in range(0, n, size)]
+def chunks(n: int, workers: int) -> list[tuple[int, int]]:
+    """(first, stop) of consecutive chunks of the n draws, in order, which dask runs in order: each
+    the draws left over twice the workers, between MIN_CHUNK and CHUNK."""
+    out = []
+    while (first := out[-1][1] if out else 0) < n:
+        out.append((first, min(n, first + max(MIN_CHUNK, min(CHUNK, -(-(n - first) // (2 * workers)))))))
+    return out
 
 
 def run_draws(client, where, common: list[str], draw_args: list[list[str]], desc: str, progress: bool) -> list[dict]:
-    """Every draw of one preset, CHUNK per task (fewer if every worker is to get one), a progress
-    bar counting draws; their results in draw order."""
+    """Every draw of one preset, in chunks() per task, a progress bar counting draws; their
+    results in draw order."""
     from distributed import as_completed
     from tqdm import tqdm
-    size = max(1, min(CHUNK, -(-len(draw_args) // max(1, sum(client.nthreads().values())))))
-    parts = chunks(len(draw_args), size)
+    parts = chunks(len(draw_args), max(1, sum(client.nthreads().values())))
     futures = client.map(run_batch, [where[0]] * len(parts), [where[1]] * len(parts), [common] * len(parts),
                          [a for a, _ in parts], [draw_args[a:b] for a, b in parts], pure=False)
     index = {f.key: i for i, f in enumerate(futures)}

@@ -197,9 +197,15 @@ def test_a_failed_run_of_a_batch_is_its_line_and_fails_the_task(cosim, dist):
     assert all(r["cpu_s"] == runs[0]["cpu_s"] > 0 for r in runs), "each run's share of the process's CPU"
 
 
-def test_chunks_cover_the_draws_in_order():
-    assert robustness.chunks(45, 20) == [(0, 20), (20, 40), (40, 45)]
-    assert robustness.chunks(3, 20) == [(0, 3)] and robustness.chunks(0, 20) == []
+def test_chunks_cover_the_draws_in_order_and_shrink_at_the_end():
+    for n, workers in [(1000, 2), (20, 2), (3, 2), (7, 16), (1, 1)]:
+        parts = robustness.chunks(n, workers)
+        assert [a for a, _ in parts] == [0] + [b for _, b in parts[:-1]] and parts[-1][1] == n, (n, workers)
+        sizes = [b - a for a, b in parts]
+        assert max(sizes) <= robustness.CHUNK and sizes == sorted(sizes, reverse=True), sizes
+    sizes = [b - a for a, b in robustness.chunks(1000, 2)]
+    assert sizes[0] == robustness.CHUNK and sizes[-3:] == [2, 2, 2] and sum(sizes) == 1000
+    assert robustness.chunks(0, 2) == []
 
 
 def test_divergence_is_a_verdict(cosim, dist):
