@@ -6,8 +6,8 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use super::master::{self, Fmus, Run, Setup};
-use super::metrics::{self, Diverged, Settings};
+use super::master::{self, Fmus, Record, Run, Setup};
+use super::metrics::{self, Diverged, Measure, Settings};
 use crate::system::{Declaration, ROLES};
 
 pub const USAGE: &str = "usage: cosim [--scenario NAME] [--loop NAME] [--set target|plant|controller.NAME=VALUE]... \
@@ -174,8 +174,9 @@ fn summary(run: &Run, o: &Options) -> Result<String, String> {
 }
 
 /// One run of `o` on the FMUs of `fmus` (each loaded on first use), its rows in `rows` (a
-/// buffer a batch hands from run to run); what it prints on standard output: the `--metrics`
-/// JSON line or the summary. What it says besides (the FMUs and overrides, the FMUs' log) goes
+/// buffer a batch hands from run to run) unless only its `--metrics` are asked for, which are
+/// then taken as the rows come; what it prints on standard output: the `--metrics` JSON line
+/// or the summary. What it says besides (the FMUs and overrides, the FMUs' log) goes
 /// to `log`, each line after `prefix`. An error is the message a run on its own exits with.
 pub fn run(o: &Options, fmus: &mut Fmus, rows: &mut Vec<f64>, log: &mut dyn Write, prefix: &str) -> Result<String, String> {
     let paths = o.setup.fmu_paths(&o.dist, o.plant.as_deref());
@@ -186,7 +187,12 @@ pub fn run(o: &Options, fmus: &mut Fmus, rows: &mut Vec<f64>, log: &mut dyn Writ
         }
     }
     let n_steps = master::steps(o.stop, o.setup.step).ok_or_else(|| format!("--stop {} is not a positive multiple of --step {}", o.stop, o.setup.step))?;
-    let mut run = master::run_on(&fmus.get(&paths)?, n_steps, &o.setup, std::mem::take(rows))?;
+    let mut streamed = o.metrics.as_ref().filter(|_| o.csv.is_none()).map(Measure::new);
+    let record = match streamed.as_mut() {
+        Some(measure) => Record::Each(measure),
+        None => Record::Rows(std::mem::take(rows)),
+    };
+    let mut run = master::run_on(&fmus.get(&paths)?, n_steps, &o.setup, record)?;
     // Without --metrics, a failure in the loop is an error like any other.
     if let (None, Some((_, message))) = (&o.metrics, &run.diverged) {
         return Err(message.clone());
@@ -201,9 +207,14 @@ pub fn run(o: &Options, fmus: &mut Fmus, rows: &mut Vec<f64>, log: &mut dyn Writ
     }
     let line = match (&o.metrics, &run.diverged) {
         (Some(_), Some((t, reason))) => metrics::json_line(&Diverged { diverged: true, t: *t, reason: reason.clone() })?,
-        (Some(m), None) => metrics::json_line(&metrics::measure(&run, m)?)?,
+        (Some(m), None) => metrics::json_line(&match streamed {
+            Some(measure) => measure.finish(run.loop_time)?,
+            None => metrics::measure(&run, m)?,
+        })?,
         (None, _) => summary(&run, o)?,
     };
-    *rows = std::mem::take(&mut run.rows);
+    if !run.rows.is_empty() {
+        *rows = std::mem::take(&mut run.rows);
+    }
     Ok(line)
 }

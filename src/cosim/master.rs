@@ -402,7 +402,7 @@ pub fn steps(stop: f64, step: f64) -> Option<usize> {
 /// What a run gives: the rows, their column names, the loop's wall time and per-FMU call times.
 pub struct Run {
     pub columns: Vec<String>,
-    /// Row after row, each of `columns.len()` values.
+    /// Row after row, each of `columns.len()` values; none when a [`Sink`] took them.
     pub rows: Vec<f64>,
     pub n_steps: usize,
     /// The loop alone, k = 0..N, without loading and initialisation.
@@ -478,23 +478,54 @@ pub fn load(paths: &[PathBuf; 3]) -> Result<[Fmu; 3], String> {
     Fmus::default().get(paths)
 }
 
+/// What a run does with its rows as the loop records them.
+pub enum Record<'a> {
+    /// Keeps every row ([`Run::rows`]), in this buffer of an earlier run, reused: every value
+    /// is written before it is read.
+    Rows(Vec<f64>),
+    /// Hands each row to the sink as it comes and keeps none ([`super::metrics::Measure`]): a
+    /// run that only reports what it measured writes and reads no 30000-row buffer.
+    Each(&'a mut dyn Sink),
+}
+
+/// Takes a run's rows one by one, in order.
+pub trait Sink {
+    /// The names of a row's values ([`ClosedLoop::columns`]), before the first row.
+    fn columns(&mut self, columns: &[String]) -> Result<(), String>;
+    fn row(&mut self, row: &[f64]);
+}
+
 /// The closed loop of the FMUs at `paths` ([`Setup::fmu_paths`]) over N = `n_steps` steps of
 /// `setup.step` from t = 0, every row recorded. A failure after initialisation ends the run as
 /// [`Run::diverged`]; one before it is an error.
 pub fn run(paths: &[PathBuf; 3], n_steps: usize, setup: &Setup) -> Result<Run, String> {
-    run_on(&load(paths)?, n_steps, setup, Vec::new())
+    run_on(&load(paths)?, n_steps, setup, Record::Rows(Vec::new()))
 }
 
-/// [`run`] on fresh instances of `fmus`, the rows recorded in `rows` (a buffer of an earlier
-/// run, reused: every value is written before it is read).
-pub fn run_on<F: Instantiate>(fmus: &[F; 3], n_steps: usize, setup: &Setup, mut rows: Vec<f64>) -> Result<Run, String> {
+/// [`run`] on fresh instances of `fmus`, its rows kept or handed on as `record` says.
+pub fn run_on<F: Instantiate>(fmus: &[F; 3], n_steps: usize, setup: &Setup, record: Record) -> Result<Run, String> {
     let mut lp = ClosedLoop::initialise(fmus, setup)?;
     let columns = lp.columns().to_vec();
-    rows.resize((n_steps + 1) * columns.len(), 0.0);
+    let width = columns.len();
+    let (mut rows, mut sink) = match record {
+        Record::Rows(mut rows) => {
+            rows.resize((n_steps + 1) * width, 0.0);
+            (rows, None)
+        }
+        Record::Each(sink) => {
+            sink.columns(&columns)?;
+            (vec![0.0; width], Some(sink))
+        }
+    };
     let clock = Instant::now();
     let result = (|| {
-        for (k, row) in rows.chunks_exact_mut(columns.len()).enumerate() {
+        for k in 0..=n_steps {
+            let at = if sink.is_some() { 0 } else { k * width };
+            let row = &mut rows[at..at + width];
             lp.exchange(k, row)?;
+            if let Some(sink) = sink.as_mut() {
+                sink.row(row);
+            }
             if k == n_steps {
                 break;
             }
@@ -505,6 +536,9 @@ pub fn run_on<F: Instantiate>(fmus: &[F; 3], n_steps: usize, setup: &Setup, mut 
     let loop_time = clock.elapsed();
     let (reached, spent) = (lp.reached(), lp.spent());
     let warnings = lp.finish();
+    if sink.is_some() {
+        rows = Vec::new();
+    }
     match result {
         Ok(()) => Ok(Run { columns, rows, n_steps, loop_time, spent, warnings, diverged: None }),
         Err(message) => match reached {

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use super::master::Run;
+use super::master::{Run, Sink};
 
 /// The metrics' fixed times (s): the peaks "after 5 s" leave out the initial transient, the
 /// time at the tau_r limit is counted after 30 s.
@@ -85,6 +85,7 @@ pub struct Diverged {
 }
 
 /// The columns the metrics read.
+#[derive(Default)]
 struct Columns {
     t: usize,
     x: usize,
@@ -94,22 +95,14 @@ struct Columns {
 }
 
 impl Columns {
-    fn of(run: &Run) -> Result<Columns, String> {
-        Ok(Columns { t: run.column("time")?, x: run.column("x")?, y: run.column("y")?, x_r: run.column("x_r")?, y_r: run.column("y_r")? })
+    fn of(columns: &[String]) -> Result<Columns, String> {
+        let at = |name: &str| columns.iter().position(|n| n == name).ok_or_else(|| format!("no column {name}"));
+        Ok(Columns { t: at("time")?, x: at("x")?, y: at("y")?, x_r: at("x_r")?, y_r: at("y_r")? })
     }
 
     /// The UUV-submarine distance of a row.
     fn distance(&self, r: &[f64]) -> f64 {
         (r[self.x] - r[self.x_r]).hypot(r[self.y] - r[self.y_r])
-    }
-
-    /// The RMS of `f` over the rows with a time in [a, b]; None if there is none.
-    fn rms_of(&self, run: &Run, (a, b): (f64, f64), f: impl Fn(&[f64]) -> f64) -> Option<f64> {
-        let mut rms = Rms::default();
-        for r in run.rows().filter(|r| r[self.t] >= a && r[self.t] <= b) {
-            rms.add(f(r));
-        }
-        rms.value()
     }
 }
 
@@ -134,73 +127,149 @@ impl Rms {
 }
 
 /// The final UUV-submarine distance and its RMS over `window` (NaN where there are no rows).
-pub fn distance_summary(run: &Run, window: (f64, f64)) -> Result<(f64, f64), String> {
-    let c = Columns::of(run)?;
-    let final_distance = run.rows().last().map_or(f64::NAN, |r| c.distance(r));
-    Ok((final_distance, c.rms_of(run, window, |r| c.distance(r)).unwrap_or(f64::NAN)))
+pub fn distance_summary(run: &Run, (a, b): (f64, f64)) -> Result<(f64, f64), String> {
+    let c = Columns::of(&run.columns)?;
+    let mut rms = Rms::default();
+    for r in run.rows().filter(|r| r[c.t] >= a && r[c.t] <= b) {
+        rms.add(c.distance(r));
+    }
+    Ok((run.rows().last().map_or(f64::NAN, |r| c.distance(r)), rms.value().unwrap_or(f64::NAN)))
 }
 
-/// The metrics of a run that completed. One pass over the rows for the figures every run has
-/// (each row's distance computed once): the runs of a campaign spend milliseconds here.
+/// The metrics of a run that completed, from its recorded rows ([`Measure`] over them).
 pub fn measure(run: &Run, m: &Settings) -> Result<Metrics, String> {
-    let c = Columns::of(run)?;
-    let (tu, tr) = (run.column("tau_u")?, run.column("tau_r")?);
-    if !(m.envelope_bin > 0.0 && m.envelope_bin.is_finite()) {
-        return Err(format!("an envelope bin of {} s: must be positive", m.envelope_bin));
-    }
-    let (a, b) = m.rms_window;
-    let n_bins = ((run.rows().last().map_or(0.0, |r| r[c.t]) / m.envelope_bin).ceil() as usize).max(1);
-    let (mut tau_u, mut tau_r, mut distance) = (vec![0.0f64; n_bins], vec![0.0f64; n_bins], vec![0.0f64; n_bins]);
-    let (mut rms, mut final_distance, mut max_distance) = (Rms::default(), f64::NAN, 0.0f64);
-    // max |tau_u|, |tau_r| over the run, then after PEAKS_AFTER.
-    let mut peaks = [0.0f64; 4];
-    let (mut late, mut at_limit) = (0usize, 0usize);
+    let mut measure = Measure::new(m);
+    measure.columns(&run.columns)?;
     for r in run.rows() {
-        let (t, d, u, q) = (r[c.t], c.distance(r), r[tu].abs(), r[tr].abs());
-        if t >= a && t <= b {
-            rms.add(d);
+        measure.row(r);
+    }
+    measure.finish(run.loop_time)
+}
+
+/// The metrics of a run taken as its rows come, each row once, in order ([`Sink`]), so a run
+/// need not keep them; [`Measure::finish`] gives them.
+pub struct Measure {
+    m: Settings,
+    c: Columns,
+    tau: (usize, usize),
+    /// Per point of [`Settings::rms_distances`]: its columns and the RMS so far.
+    points: Vec<(usize, usize, Rms)>,
+    /// Per entry of [`Settings::max_abs_after`]: its column and the largest |value| so far.
+    late_peaks: Vec<(usize, f64)>,
+    rms: Rms,
+    final_distance: f64,
+    max_distance: f64,
+    /// max |tau_u|, |tau_r| over the run, then after [`PEAKS_AFTER`].
+    peaks: [f64; 4],
+    /// The rows after [`LIMIT_AFTER`], and those among them with |tau_r| at the limit.
+    late: usize,
+    at_limit: usize,
+    last_t: f64,
+    /// Per bin of the envelope, max |tau_u|, |tau_r| and distance; a row past the last bin is
+    /// counted in it at the end (finish).
+    envelope: [Vec<f64>; 3],
+}
+
+impl Measure {
+    pub fn new(m: &Settings) -> Measure {
+        Measure {
+            m: m.clone(),
+            c: Columns::default(),
+            tau: (0, 0),
+            points: Vec::new(),
+            late_peaks: Vec::new(),
+            rms: Rms::default(),
+            final_distance: f64::NAN,
+            max_distance: 0.0,
+            peaks: [0.0; 4],
+            late: 0,
+            at_limit: 0,
+            last_t: 0.0,
+            envelope: Default::default(),
         }
-        (final_distance, max_distance) = (d, max_distance.max(d));
-        (peaks[0], peaks[1]) = (peaks[0].max(u), peaks[1].max(q));
+    }
+
+    /// The metrics of the rows so far.
+    pub fn finish(self, loop_time: std::time::Duration) -> Result<Metrics, String> {
+        let m = self.m;
+        let (a, b) = m.rms_window;
+        let rms = self.rms.value().ok_or_else(|| format!("--rms-window {a},{b} holds no communication point"))?;
+        let n_bins = ((self.last_t / m.envelope_bin).ceil() as usize).max(1);
+        let [tau_u, tau_r, distance] = self.envelope.map(|mut e| {
+            e.resize(e.len().max(n_bins), 0.0);
+            let last = e[n_bins..].iter().fold(e[n_bins - 1], |acc, v| acc.max(*v));
+            e.truncate(n_bins);
+            e[n_bins - 1] = last;
+            e
+        });
+        let rms_distance =
+            m.rms_distances.iter().zip(&self.points).map(|((xc, yc), (_, _, rms))| (format!("{xc},{yc}"), rms.value().unwrap_or(f64::NAN))).collect();
+        let max_abs_after = m.max_abs_after.iter().zip(&self.late_peaks).map(|((col, after), (_, peak))| (format!("{col},{after}"), *peak)).collect();
+        Ok(Metrics {
+            diverged: false,
+            rms,
+            rms_window: m.rms_window,
+            final_distance: self.final_distance,
+            max_distance: self.max_distance,
+            max_tau_u: self.peaks[0],
+            max_tau_r: self.peaks[1],
+            max_tau_u_after_5: self.peaks[2],
+            max_tau_r_after_5: self.peaks[3],
+            tau_r_limit: m.tau_r_limit,
+            at_limit_after_30: (m.tau_r_limit.is_some() && self.late > 0).then(|| self.at_limit as f64 / self.late as f64),
+            loop_ms: loop_time.as_secs_f64() * 1e3,
+            envelope: Envelope { bin: m.envelope_bin, tau_u, tau_r, distance },
+            rms_distance,
+            max_abs_after,
+        })
+    }
+}
+
+impl Sink for Measure {
+    fn columns(&mut self, columns: &[String]) -> Result<(), String> {
+        let at = |name: &str| columns.iter().position(|n| n == name).ok_or_else(|| format!("no column {name}"));
+        if !(self.m.envelope_bin > 0.0 && self.m.envelope_bin.is_finite()) {
+            return Err(format!("an envelope bin of {} s: must be positive", self.m.envelope_bin));
+        }
+        self.c = Columns::of(columns)?;
+        self.tau = (at("tau_u")?, at("tau_r")?);
+        self.points = self.m.rms_distances.iter().map(|(x, y)| Ok((at(x)?, at(y)?, Rms::default()))).collect::<Result<_, String>>()?;
+        self.late_peaks = self.m.max_abs_after.iter().map(|(col, _)| Ok((at(col)?, 0.0))).collect::<Result<_, String>>()?;
+        Ok(())
+    }
+
+    fn row(&mut self, r: &[f64]) {
+        let (c, m) = (&self.c, &self.m);
+        let (t, d, u, q) = (r[c.t], c.distance(r), r[self.tau.0].abs(), r[self.tau.1].abs());
+        let in_window = t >= m.rms_window.0 && t <= m.rms_window.1;
+        if in_window {
+            self.rms.add(d);
+        }
+        (self.final_distance, self.max_distance, self.last_t) = (d, self.max_distance.max(d), t);
+        (self.peaks[0], self.peaks[1]) = (self.peaks[0].max(u), self.peaks[1].max(q));
         if t >= PEAKS_AFTER {
-            (peaks[2], peaks[3]) = (peaks[2].max(u), peaks[3].max(q));
+            (self.peaks[2], self.peaks[3]) = (self.peaks[2].max(u), self.peaks[3].max(q));
         }
         if t >= LIMIT_AFTER {
-            late += 1;
-            at_limit += m.tau_r_limit.is_some_and(|limit| q >= limit) as usize;
+            self.late += 1;
+            self.at_limit += m.tau_r_limit.is_some_and(|limit| q >= limit) as usize;
         }
-        let i = ((t / m.envelope_bin) as usize).min(n_bins - 1);
-        (tau_u[i], tau_r[i], distance[i]) = (tau_u[i].max(u), tau_r[i].max(q), distance[i].max(d));
+        let i = (t / m.envelope_bin) as usize;
+        for (e, value) in self.envelope.iter_mut().zip([u, q, d]) {
+            if e.len() <= i {
+                e.resize(i + 1, 0.0);
+            }
+            e[i] = e[i].max(value);
+        }
+        for (x, y, rms) in self.points.iter_mut().filter(|_| in_window) {
+            rms.add((r[*x] - r[c.x_r]).hypot(r[*y] - r[c.y_r]));
+        }
+        for ((col, peak), (_, after)) in self.late_peaks.iter_mut().zip(&m.max_abs_after) {
+            if t >= *after {
+                *peak = peak.max(r[*col].abs());
+            }
+        }
     }
-    let rms = rms.value().ok_or_else(|| format!("--rms-window {a},{b} holds no communication point"))?;
-    let mut rms_distance = BTreeMap::new();
-    for (xc, yc) in &m.rms_distances {
-        let (xi, yi) = (run.column(xc)?, run.column(yc)?);
-        let rms = c.rms_of(run, m.rms_window, |r| (r[xi] - r[c.x_r]).hypot(r[yi] - r[c.y_r]));
-        rms_distance.insert(format!("{xc},{yc}"), rms.unwrap_or(f64::NAN));
-    }
-    let mut max_abs_after = BTreeMap::new();
-    for (col, after) in &m.max_abs_after {
-        let i = run.column(col)?;
-        max_abs_after.insert(format!("{col},{after}"), run.rows().filter(|r| r[c.t] >= *after).map(|r| r[i].abs()).fold(0.0, f64::max));
-    }
-    Ok(Metrics {
-        diverged: false,
-        rms,
-        rms_window: m.rms_window,
-        final_distance,
-        max_distance,
-        max_tau_u: peaks[0],
-        max_tau_r: peaks[1],
-        max_tau_u_after_5: peaks[2],
-        max_tau_r_after_5: peaks[3],
-        tau_r_limit: m.tau_r_limit,
-        at_limit_after_30: (m.tau_r_limit.is_some() && late > 0).then(|| at_limit as f64 / late as f64),
-        loop_ms: run.loop_time.as_secs_f64() * 1e3,
-        envelope: Envelope { bin: m.envelope_bin, tau_u, tau_r, distance },
-        rms_distance,
-        max_abs_after,
-    })
 }
 
 /// serde_json's compact form with every number in Rust's shortest round-trip form, as in the
@@ -274,6 +343,17 @@ mod tests {
         assert!(line.ends_with(r#""rms_distance":{"x,y":7.0710678118654755},"max_abs_after":{"tau_r,30":2.0,"tau_u,0":7.0}}"#), "{line}");
         let unknown = Settings { rms_distances: vec![("x_t".into(), "y".into())], ..settings };
         assert!(measure(&r, &unknown).is_err());
+    }
+
+    #[test]
+    fn a_row_on_the_last_bins_end_counts_in_the_last_bin() {
+        // Bins of 50 s up to t = 100 s: two, the row at 100 s in the second, as at 50 s.
+        let r = run(&[[0.0, 3.0, 4.0, 0.0, 0.0, -7.0, 1.0], [50.0, 1.0, 1.0, 1.0, 1.0, 2.0, -2.0], [100.0, 6.0, 8.0, 0.0, 0.0, 1.0, 0.5]]);
+        let m = measure(&r, &Settings::new((0.0, 100.0), None, 50.0)).expect("measured");
+        assert_eq!(m.envelope, Envelope { bin: 50.0, tau_u: vec![7.0, 2.0], tau_r: vec![1.0, 2.0], distance: vec![5.0, 10.0] });
+        assert_eq!((m.at_limit_after_30, m.rms), (None, (125.0f64 / 3.0).sqrt()));
+        let short = measure(&run(&[[0.0, 3.0, 4.0, 0.0, 0.0, -7.0, 1.0]]), &Settings::new((0.0, 1.0), None, 1.0)).expect("one row");
+        assert_eq!(short.envelope.distance, vec![5.0], "at least one bin");
     }
 
     #[test]
