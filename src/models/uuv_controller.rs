@@ -209,9 +209,14 @@ pub struct UuvController {
 }
 
 impl UuvController {
-    fn evaluate(&self, inp: &Inputs, x: &StateVector, t: f64) -> Result<Output, ModelError> {
-        let state = ControllerState::from_vector(x);
-        self.law.evaluate(inp, &state, &RateSource::Estimated).map_err(|e| ModelError::Error(format!("at t = {t}: {e}")))
+    /// The law at `x`, its result handed to `then` where it lies: an [`Output`] holds every
+    /// signal of the law, and moving it into another `Result` copied half a kilobyte per
+    /// evaluation (5 % of a paper run's time). Its error names the time.
+    fn with_output<T>(&self, inp: &Inputs, x: &StateVector, t: f64, then: impl FnOnce(&Output) -> T) -> Result<T, ModelError> {
+        match self.law.evaluate(inp, &ControllerState::from_vector(x), &RateSource::Estimated) {
+            Ok(out) => Ok(then(&out)),
+            Err(e) => Err(ModelError::Error(format!("at t = {t}: {e}"))),
+        }
     }
 
     /// The rate of an evaluation; with the RBF off, the weights do not move.
@@ -224,7 +229,7 @@ impl UuvController {
     }
 
     fn rate(&self, inputs: &Inputs, x: &StateVector, t: f64) -> Result<Rate, ModelError> {
-        Ok(self.rate_of(inputs, &self.evaluate(inputs, x, t)?))
+        self.with_output(inputs, x, t, |out| self.rate_of(inputs, out))
     }
 
     /// The state from `t` to `t + h` with the inputs `held` (the target extrapolated, see
@@ -301,12 +306,20 @@ impl UuvController {
 
     fn write_outputs(&mut self, values: &mut Values, t: f64) -> Result<(), ModelError> {
         let inp = inputs(values);
-        let out = self.evaluate(&inp, &self.x, t)?;
-        self.first = Some(self.rate_of(&inp, &out));
+        let (first, set) = self.with_output(&inp, &self.x, t, |out| (self.rate_of(&inp, out), self.outputs(&inp, out)))?;
+        self.first = Some(first);
+        for (var, value) in set {
+            values.set(var.idx(), value);
+        }
+        Ok(())
+    }
+
+    /// The outputs of an evaluation at the current state.
+    fn outputs(&self, inp: &Inputs, out: &Output) -> [(V, f64); 20] {
         let s = &out.signals;
         let n = NEURONS;
         let norm = |from: usize| self.x.rows(from, n).norm();
-        let set = [
+        [
             (V::tau_u, out.tau_u),
             (V::tau_r, out.tau_r),
             (V::x_v, self.x[0]),
@@ -327,11 +340,7 @@ impl UuvController {
             (V::f_hat_2, s.f2_hat),
             (V::theta_1_norm, norm(6)),
             (V::theta_2_norm, norm(6 + n)),
-        ];
-        for (var, value) in set {
-            values.set(var.idx(), value);
-        }
-        Ok(())
+        ]
     }
 }
 
