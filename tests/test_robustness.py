@@ -29,6 +29,8 @@ TABLE_1 = ["m", "I_z", "X_udot", "Y_vdot", "N_rdot", "X_u", "X_uu", "Y_v", "Y_vv
 # p95 <= 0.5 m, |tau_r| at its limit < 1 % of the time after 30 s in every draw), here on the
 # short run's window [stop/3, stop].
 PRACTICAL_BOUNDS = {"diverged": 0, "median": 0.05, "p95": 0.5, "at_limit_max": 0.01}
+# The loop's wall time: the one field of a metrics line that differs between two runs of a draw.
+LOOP_MS = re.compile(r'"loop_ms":[-+.e0-9]+,')
 
 
 @pytest.fixture(scope="module")
@@ -126,6 +128,9 @@ def test_metrics_are_those_of_the_recorded_run(cosim, dist, tmp_path):
     out = run_master(cosim, dist, *args, "--csv", str(csv))
     assert out.returncode == 0, out.stderr
     m = json.loads(out.stdout)
+    # Without --csv the run records and reads only what the metrics use: the same line.
+    alone = run_master(cosim, dist, *args)
+    assert LOOP_MS.sub("", alone.stdout) == LOOP_MS.sub("", out.stdout)
     data = np.genfromtxt(csv, delimiter=",", names=True)
     t, d = data["time"], np.hypot(data["x"] - data["x_r"], data["y"] - data["y_r"])
     tau_u, tau_r = np.abs(data["tau_u"]), np.abs(data["tau_r"])
@@ -140,10 +145,6 @@ def test_metrics_are_those_of_the_recorded_run(cosim, dist, tmp_path):
     bins = np.minimum((t / 1.0).astype(int), int(STOP) - 1)
     assert m["envelope"]["tau_r"] == [tau_r[bins == i].max() for i in range(int(STOP))]
     assert m["envelope"]["distance"] == [d[bins == i].max() for i in range(int(STOP))]
-
-
-# The loop's wall time: the one field of a metrics line that differs between two runs of a draw.
-LOOP_MS = re.compile(r'"loop_ms":[-+.e0-9]+,')
 
 
 def preset_runs(dist, name, n):

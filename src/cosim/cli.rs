@@ -125,6 +125,7 @@ impl Options {
             o.setup.step = h;
         }
         (o.setup.profile, o.setup.diverge_at) = (profile, diverge_at);
+        o.setup.only = o.measured_only().map(Settings::columns);
         if !connect.is_empty() && o.plant.is_none() {
             return Err("--connect names the variables of a --plant of one's own".into());
         }
@@ -142,6 +143,14 @@ impl Options {
             o.setup.set(unit, name, v)?;
         }
         Ok(o)
+    }
+}
+
+impl Options {
+    /// `--metrics` without `--csv`: the run needs no row but for its metrics, which it then
+    /// takes as the rows come, recording and reading only what they use ([`Setup::only`]).
+    pub fn measured_only(&self) -> Option<&Settings> {
+        self.metrics.as_ref().filter(|_| self.csv.is_none())
     }
 }
 
@@ -174,8 +183,8 @@ fn summary(run: &Run, o: &Options) -> Result<String, String> {
 }
 
 /// One run of `o` on the FMUs of `fmus` (each loaded on first use), its rows in `rows` (a
-/// buffer a batch hands from run to run) unless only its `--metrics` are asked for, which are
-/// then taken as the rows come; what it prints on standard output: the `--metrics` JSON line
+/// buffer a batch hands from run to run) unless only its `--metrics` are asked for
+/// ([`Options::measured_only`]); what it prints on standard output: the `--metrics` JSON line
 /// or the summary. What it says besides (the FMUs and overrides, the FMUs' log) goes
 /// to `log`, each line after `prefix`. An error is the message a run on its own exits with.
 pub fn run(o: &Options, fmus: &mut Fmus, rows: &mut Vec<f64>, log: &mut dyn Write, prefix: &str) -> Result<String, String> {
@@ -187,7 +196,7 @@ pub fn run(o: &Options, fmus: &mut Fmus, rows: &mut Vec<f64>, log: &mut dyn Writ
         }
     }
     let n_steps = master::steps(o.stop, o.setup.step).ok_or_else(|| format!("--stop {} is not a positive multiple of --step {}", o.stop, o.setup.step))?;
-    let mut streamed = o.metrics.as_ref().filter(|_| o.csv.is_none()).map(Measure::new);
+    let mut streamed = o.measured_only().map(Measure::new);
     let record = match streamed.as_mut() {
         Some(measure) => Record::Each(measure),
         None => Record::Rows(std::mem::take(rows)),
@@ -217,4 +226,19 @@ pub fn run(o: &Options, fmus: &mut Fmus, rows: &mut Vec<f64>, log: &mut dyn Writ
         *rows = std::mem::take(&mut run.rows);
     }
     Ok(line)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn metrics_alone_record_only_what_they_read() {
+        let d = Declaration::repository().expect("examples/scenarios.json");
+        let parse = |a: &[&str]| Options::parse(&a.iter().map(|s| s.to_string()).collect::<Vec<_>>(), &d, PathBuf::from("dist")).unwrap();
+        let o = parse(&["--scenario", "practical", "--metrics", "--rms-distance", "x_t,y_t", "--max-abs-after", "r,30"]);
+        assert_eq!(o.setup.only, Some(["x", "y", "x_r", "y_r", "tau_u", "tau_r", "x_t", "y_t", "r"].map(String::from).to_vec()));
+        assert_eq!(parse(&["--metrics", "--csv", "out/a.csv"]).setup.only, None, "a CSV has every column");
+        assert_eq!(parse(&["--scenario", "paper"]).setup.only, None, "the summary");
+    }
 }

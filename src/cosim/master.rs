@@ -219,10 +219,15 @@ impl<S: Slave> ClosedLoop<S> {
         }
         ctrl_outputs.retain(|n| !TAU.contains(&n.as_str()));
         ctrl_outputs.splice(0..0, TAU.map(String::from));
-        let plant_outputs: Vec<String> = PLANT_OUTPUTS.iter().filter(|n| units[PLANT].has(n)).map(|s| s.to_string()).collect();
-        let recorded: [Vec<String>; 3] = [TARGET_OUTPUTS.map(String::from).to_vec(), plant_outputs, ctrl_outputs];
+        let mut plant_outputs: Vec<String> = PLANT_OUTPUTS.iter().filter(|n| units[PLANT].has(n)).map(|s| s.to_string()).collect();
+        // With Setup::only, the columns not asked for are neither recorded nor read (unless the loop feeds on them).
+        let kept = |column: &str| setup.only.as_ref().is_none_or(|only| only.iter().any(|n| n == column));
+        let target: Vec<(&str, &str)> = TARGET_OUTPUTS.into_iter().zip(TARGET_COLUMNS).filter(|(_, column)| kept(column)).collect();
+        plant_outputs.retain(|n| kept(n));
+        ctrl_outputs.retain(|n| kept(n));
+        let recorded: [Vec<String>; 3] = [target.iter().map(|(output, _)| output.to_string()).collect(), plant_outputs, ctrl_outputs];
         let mut columns: Vec<String> = vec!["time".into()];
-        columns.extend(TARGET_COLUMNS.iter().map(|s| s.to_string()));
+        columns.extend(target.iter().map(|(_, column)| column.to_string()));
         columns.extend(recorded[PLANT].iter().cloned());
         columns.extend(recorded[CONTROLLER].iter().cloned());
 

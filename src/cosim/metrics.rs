@@ -37,6 +37,14 @@ impl Settings {
     pub fn new(rms_window: (f64, f64), tau_r_limit: Option<f64>, envelope_bin: f64) -> Settings {
         Settings { rms_window, tau_r_limit, envelope_bin, rms_distances: Vec::new(), max_abs_after: Vec::new() }
     }
+
+    /// The columns the metrics read, besides the time.
+    pub fn columns(&self) -> Vec<String> {
+        let mut columns: Vec<String> = ["x", "y", "x_r", "y_r", "tau_u", "tau_r"].map(String::from).to_vec();
+        columns.extend(self.rms_distances.iter().flat_map(|(x, y)| [x.clone(), y.clone()]));
+        columns.extend(self.max_abs_after.iter().map(|(column, _)| column.clone()));
+        columns
+    }
 }
 
 /// A run's metrics; the fields in the order of the JSON line.

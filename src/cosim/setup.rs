@@ -21,6 +21,10 @@ pub struct Setup {
     pub diverge_at: Option<f64>,
     /// Time each FMU's calls ([`ClosedLoop::spent`]).
     pub profile: bool,
+    /// Record only the columns of these names (time always): what a run that reports its
+    /// metrics alone needs. The outputs not recorded are not read either, unless the loop feeds
+    /// on them; an FMU's outputs are the same whichever of them are read. None: every output.
+    pub only: Option<Vec<String>>,
 }
 
 /// A start value from examples/scenarios.json as the command line would give it.
@@ -34,7 +38,7 @@ fn text(value: &serde_json::Value) -> String {
 impl Setup {
     /// Every FMU of `lp` at its defaults.
     pub fn new(step: f64, lp: Loop) -> Setup {
-        Setup { step, lp, overrides: Default::default(), plant_names: Vec::new(), diverge_at: None, profile: false }
+        Setup { step, lp, overrides: Default::default(), plant_names: Vec::new(), diverge_at: None, profile: false, only: None }
     }
 
     /// A scenario of the declaration: its loop, its step, its start values (its loop's, then
