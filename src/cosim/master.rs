@@ -219,10 +219,15 @@ impl<S: Slave> ClosedLoop<S> {
         }
         ctrl_outputs.retain(|n| !TAU.contains(&n.as_str()));
         ctrl_outputs.splice(0..0, TAU.map(String::from));
-        let plant_outputs: Vec<String> = PLANT_OUTPUTS.iter().filter(|n| units[PLANT].has(n)).map(|s| s.to_string()).collect();
-        let recorded: [Vec<String>; 3] = [TARGET_OUTPUTS.map(String::from).to_vec(), plant_outputs, ctrl_outputs];
+        let mut plant_outputs: Vec<String> = PLANT_OUTPUTS.iter().filter(|n| units[PLANT].has(n)).map(|s| s.to_string()).collect();
+        // With Setup::only, the columns not asked for are neither recorded nor read (unless the loop feeds on them).
+        let kept = |column: &str| setup.only.as_ref().is_none_or(|only| only.iter().any(|n| n == column));
+        let target: Vec<(&str, &str)> = TARGET_OUTPUTS.into_iter().zip(TARGET_COLUMNS).filter(|(_, column)| kept(column)).collect();
+        plant_outputs.retain(|n| kept(n));
+        ctrl_outputs.retain(|n| kept(n));
+        let recorded: [Vec<String>; 3] = [target.iter().map(|(output, _)| output.to_string()).collect(), plant_outputs, ctrl_outputs];
         let mut columns: Vec<String> = vec!["time".into()];
-        columns.extend(TARGET_COLUMNS.iter().map(|s| s.to_string()));
+        columns.extend(target.iter().map(|(_, column)| column.to_string()));
         columns.extend(recorded[PLANT].iter().cloned());
         columns.extend(recorded[CONTROLLER].iter().cloned());
 
@@ -402,7 +407,7 @@ pub fn steps(stop: f64, step: f64) -> Option<usize> {
 /// What a run gives: the rows, their column names, the loop's wall time and per-FMU call times.
 pub struct Run {
     pub columns: Vec<String>,
-    /// Row after row, each of `columns.len()` values.
+    /// Row after row, each of `columns.len()` values; none when a [`Sink`] took them.
     pub rows: Vec<f64>,
     pub n_steps: usize,
     /// The loop alone, k = 0..N, without loading and initialisation.
@@ -447,30 +452,85 @@ impl Run {
     }
 }
 
+/// The FMUs a process has loaded, each archive once (extracted and opened on first use): the
+/// runs of a batch share them, each on fresh instances.
+#[derive(Default)]
+pub struct Fmus {
+    loaded: Vec<(PathBuf, Fmu)>,
+}
+
+impl Fmus {
+    /// The FMU of each unit, in [`ROLES`]' order, loaded if it is not yet.
+    pub fn get(&mut self, paths: &[PathBuf; 3]) -> Result<[Fmu; 3], String> {
+        let mut get = |i: usize| {
+            let path = &paths[i];
+            if let Some((_, fmu)) = self.loaded.iter().find(|(p, _)| p == path) {
+                return Ok(fmu.clone());
+            }
+            if !path.is_file() {
+                return Err(format!("{} is missing: run `cargo run --release -p fmu-build` first (or give --dist)", path.display()));
+            }
+            let fmu = Fmu::load(path).map_err(|e| e.to_string())?;
+            self.loaded.push((path.clone(), fmu.clone()));
+            Ok(fmu)
+        };
+        Ok([get(TARGET)?, get(PLANT)?, get(CONTROLLER)?])
+    }
+}
+
 /// Loads the FMU of each unit, in [`ROLES`]' order.
 pub fn load(paths: &[PathBuf; 3]) -> Result<[Fmu; 3], String> {
-    let load = |i: usize| {
-        let path = &paths[i];
-        if !path.is_file() {
-            return Err(format!("{} is missing: run `cargo run --release -p fmu-build` first (or give --dist)", path.display()));
-        }
-        Fmu::load(path).map_err(|e| e.to_string())
-    };
-    Ok([load(TARGET)?, load(PLANT)?, load(CONTROLLER)?])
+    Fmus::default().get(paths)
+}
+
+/// What a run does with its rows as the loop records them.
+pub enum Record<'a> {
+    /// Keeps every row ([`Run::rows`]), in this buffer of an earlier run, reused: every value
+    /// is written before it is read.
+    Rows(Vec<f64>),
+    /// Hands each row to the sink as it comes and keeps none ([`super::metrics::Measure`]): a
+    /// run that only reports what it measured writes and reads no 30000-row buffer.
+    Each(&'a mut dyn Sink),
+}
+
+/// Takes a run's rows one by one, in order.
+pub trait Sink {
+    /// The names of a row's values ([`ClosedLoop::columns`]), before the first row.
+    fn columns(&mut self, columns: &[String]) -> Result<(), String>;
+    fn row(&mut self, row: &[f64]);
 }
 
 /// The closed loop of the FMUs at `paths` ([`Setup::fmu_paths`]) over N = `n_steps` steps of
 /// `setup.step` from t = 0, every row recorded. A failure after initialisation ends the run as
 /// [`Run::diverged`]; one before it is an error.
 pub fn run(paths: &[PathBuf; 3], n_steps: usize, setup: &Setup) -> Result<Run, String> {
-    let fmus = load(paths)?;
-    let mut lp = ClosedLoop::initialise(&fmus, setup)?;
+    run_on(&load(paths)?, n_steps, setup, Record::Rows(Vec::new()))
+}
+
+/// [`run`] on fresh instances of `fmus`, its rows kept or handed on as `record` says.
+pub fn run_on<F: Instantiate>(fmus: &[F; 3], n_steps: usize, setup: &Setup, record: Record) -> Result<Run, String> {
+    let mut lp = ClosedLoop::initialise(fmus, setup)?;
     let columns = lp.columns().to_vec();
-    let mut rows = vec![0.0f64; (n_steps + 1) * columns.len()];
+    let width = columns.len();
+    let (mut rows, mut sink) = match record {
+        Record::Rows(mut rows) => {
+            rows.resize((n_steps + 1) * width, 0.0);
+            (rows, None)
+        }
+        Record::Each(sink) => {
+            sink.columns(&columns)?;
+            (vec![0.0; width], Some(sink))
+        }
+    };
     let clock = Instant::now();
     let result = (|| {
-        for (k, row) in rows.chunks_exact_mut(columns.len()).enumerate() {
+        for k in 0..=n_steps {
+            let at = if sink.is_some() { 0 } else { k * width };
+            let row = &mut rows[at..at + width];
             lp.exchange(k, row)?;
+            if let Some(sink) = sink.as_mut() {
+                sink.row(row);
+            }
             if k == n_steps {
                 break;
             }
@@ -481,6 +541,9 @@ pub fn run(paths: &[PathBuf; 3], n_steps: usize, setup: &Setup) -> Result<Run, S
     let loop_time = clock.elapsed();
     let (reached, spent) = (lp.reached(), lp.spent());
     let warnings = lp.finish();
+    if sink.is_some() {
+        rows = Vec::new();
+    }
     match result {
         Ok(()) => Ok(Run { columns, rows, n_steps, loop_time, spent, warnings, diverged: None }),
         Err(message) => match reached {

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use super::master::Run;
+use super::master::{Run, Sink};
 
 /// The metrics' fixed times (s): the peaks "after 5 s" leave out the initial transient, the
 /// time at the tau_r limit is counted after 30 s.
@@ -36,6 +36,14 @@ impl Settings {
     /// The figures of the distance, the forces and the envelope only.
     pub fn new(rms_window: (f64, f64), tau_r_limit: Option<f64>, envelope_bin: f64) -> Settings {
         Settings { rms_window, tau_r_limit, envelope_bin, rms_distances: Vec::new(), max_abs_after: Vec::new() }
+    }
+
+    /// The columns the metrics read, besides the time.
+    pub fn columns(&self) -> Vec<String> {
+        let mut columns: Vec<String> = ["x", "y", "x_r", "y_r", "tau_u", "tau_r"].map(String::from).to_vec();
+        columns.extend(self.rms_distances.iter().flat_map(|(x, y)| [x.clone(), y.clone()]));
+        columns.extend(self.max_abs_after.iter().map(|(column, _)| column.clone()));
+        columns
     }
 }
 
@@ -85,6 +93,7 @@ pub struct Diverged {
 }
 
 /// The columns the metrics read.
+#[derive(Default)]
 struct Columns {
     t: usize,
     x: usize,
@@ -94,88 +103,181 @@ struct Columns {
 }
 
 impl Columns {
-    fn of(run: &Run) -> Result<Columns, String> {
-        Ok(Columns { t: run.column("time")?, x: run.column("x")?, y: run.column("y")?, x_r: run.column("x_r")?, y_r: run.column("y_r")? })
+    fn of(columns: &[String]) -> Result<Columns, String> {
+        let at = |name: &str| columns.iter().position(|n| n == name).ok_or_else(|| format!("no column {name}"));
+        Ok(Columns { t: at("time")?, x: at("x")?, y: at("y")?, x_r: at("x_r")?, y_r: at("y_r")? })
     }
 
     /// The UUV-submarine distance of a row.
     fn distance(&self, r: &[f64]) -> f64 {
         (r[self.x] - r[self.x_r]).hypot(r[self.y] - r[self.y_r])
     }
+}
 
-    /// The RMS of the distance over the rows with a time in [a, b]; None if there is none.
-    fn rms_distance(&self, rows: &[&[f64]], window: (f64, f64)) -> Option<f64> {
-        self.rms_of(rows, window, |r| self.distance(r))
+/// A root mean square taken as the rows go by: the squares summed in row order, as a sum over
+/// the collected window would add them, so the result is the same to the bit.
+#[derive(Default)]
+struct Rms {
+    sum: f64,
+    n: usize,
+}
+
+impl Rms {
+    fn add(&mut self, d: f64) {
+        self.sum += d * d;
+        self.n += 1;
     }
 
-    /// The RMS of `f` over the rows with a time in [a, b]; None if there is none.
-    fn rms_of(&self, rows: &[&[f64]], (a, b): (f64, f64), f: impl Fn(&[f64]) -> f64) -> Option<f64> {
-        let window: Vec<f64> = rows.iter().filter(|r| r[self.t] >= a && r[self.t] <= b).map(|r| f(r)).collect();
-        (!window.is_empty()).then(|| (window.iter().map(|d| d * d).sum::<f64>() / window.len() as f64).sqrt())
+    /// None without a sample.
+    fn value(&self) -> Option<f64> {
+        (self.n > 0).then(|| (self.sum / self.n as f64).sqrt())
     }
 }
 
 /// The final UUV-submarine distance and its RMS over `window` (NaN where there are no rows).
-pub fn distance_summary(run: &Run, window: (f64, f64)) -> Result<(f64, f64), String> {
-    let c = Columns::of(run)?;
-    let rows: Vec<&[f64]> = run.rows().collect();
-    let final_distance = rows.last().map(|r| c.distance(r)).unwrap_or(f64::NAN);
-    Ok((final_distance, c.rms_distance(&rows, window).unwrap_or(f64::NAN)))
+pub fn distance_summary(run: &Run, (a, b): (f64, f64)) -> Result<(f64, f64), String> {
+    let c = Columns::of(&run.columns)?;
+    let mut rms = Rms::default();
+    for r in run.rows().filter(|r| r[c.t] >= a && r[c.t] <= b) {
+        rms.add(c.distance(r));
+    }
+    Ok((run.rows().last().map_or(f64::NAN, |r| c.distance(r)), rms.value().unwrap_or(f64::NAN)))
 }
 
-/// The metrics of a run that completed.
+/// The metrics of a run that completed, from its recorded rows ([`Measure`] over them).
 pub fn measure(run: &Run, m: &Settings) -> Result<Metrics, String> {
-    let c = Columns::of(run)?;
-    let (tu, tr) = (run.column("tau_u")?, run.column("tau_r")?);
-    let t = c.t;
-    let rows: Vec<&[f64]> = run.rows().collect();
-    if !(m.envelope_bin > 0.0 && m.envelope_bin.is_finite()) {
-        return Err(format!("an envelope bin of {} s: must be positive", m.envelope_bin));
+    let mut measure = Measure::new(m);
+    measure.columns(&run.columns)?;
+    for r in run.rows() {
+        measure.row(r);
     }
-    let (a, b) = m.rms_window;
-    let rms = c.rms_distance(&rows, m.rms_window).ok_or_else(|| format!("--rms-window {a},{b} holds no communication point"))?;
-    let max_abs = |col: usize, after: f64| rows.iter().filter(|r| r[t] >= after).map(|r| r[col].abs()).fold(0.0, f64::max);
-    let late: Vec<&&[f64]> = rows.iter().filter(|r| r[t] >= LIMIT_AFTER).collect();
-    let at_limit = match m.tau_r_limit {
-        Some(limit) if !late.is_empty() => Some(late.iter().filter(|r| r[tr].abs() >= limit).count() as f64 / late.len() as f64),
-        _ => None,
-    };
-    let n_bins = ((rows.last().map_or(0.0, |r| r[t]) / m.envelope_bin).ceil() as usize).max(1);
-    let mut envelope = [vec![0.0f64; n_bins], vec![0.0f64; n_bins], vec![0.0f64; n_bins]];
-    for r in &rows {
-        let i = ((r[t] / m.envelope_bin) as usize).min(n_bins - 1);
-        for (e, value) in envelope.iter_mut().zip([r[tu].abs(), r[tr].abs(), c.distance(r)]) {
-            e[i] = e[i].max(value);
+    measure.finish(run.loop_time)
+}
+
+/// The metrics of a run taken as its rows come, each row once, in order ([`Sink`]), so a run
+/// need not keep them; [`Measure::finish`] gives them.
+pub struct Measure {
+    m: Settings,
+    c: Columns,
+    tau: (usize, usize),
+    /// Per point of [`Settings::rms_distances`]: its columns and the RMS so far.
+    points: Vec<(usize, usize, Rms)>,
+    /// Per entry of [`Settings::max_abs_after`]: its column and the largest |value| so far.
+    late_peaks: Vec<(usize, f64)>,
+    rms: Rms,
+    final_distance: f64,
+    max_distance: f64,
+    /// max |tau_u|, |tau_r| over the run, then after [`PEAKS_AFTER`].
+    peaks: [f64; 4],
+    /// The rows after [`LIMIT_AFTER`], and those among them with |tau_r| at the limit.
+    late: usize,
+    at_limit: usize,
+    last_t: f64,
+    /// Per bin of the envelope, max |tau_u|, |tau_r| and distance; a row past the last bin is
+    /// counted in it at the end (finish).
+    envelope: [Vec<f64>; 3],
+}
+
+impl Measure {
+    pub fn new(m: &Settings) -> Measure {
+        Measure {
+            m: m.clone(),
+            c: Columns::default(),
+            tau: (0, 0),
+            points: Vec::new(),
+            late_peaks: Vec::new(),
+            rms: Rms::default(),
+            final_distance: f64::NAN,
+            max_distance: 0.0,
+            peaks: [0.0; 4],
+            late: 0,
+            at_limit: 0,
+            last_t: 0.0,
+            envelope: Default::default(),
         }
     }
-    let [tau_u, tau_r, distance] = envelope;
-    let mut rms_distance = BTreeMap::new();
-    for (xc, yc) in &m.rms_distances {
-        let (xi, yi) = (run.column(xc)?, run.column(yc)?);
-        let rms = c.rms_of(&rows, m.rms_window, |r| (r[xi] - r[c.x_r]).hypot(r[yi] - r[c.y_r]));
-        rms_distance.insert(format!("{xc},{yc}"), rms.unwrap_or(f64::NAN));
+
+    /// The metrics of the rows so far.
+    pub fn finish(self, loop_time: std::time::Duration) -> Result<Metrics, String> {
+        let m = self.m;
+        let (a, b) = m.rms_window;
+        let rms = self.rms.value().ok_or_else(|| format!("--rms-window {a},{b} holds no communication point"))?;
+        let n_bins = ((self.last_t / m.envelope_bin).ceil() as usize).max(1);
+        let [tau_u, tau_r, distance] = self.envelope.map(|mut e| {
+            e.resize(e.len().max(n_bins), 0.0);
+            let last = e[n_bins..].iter().fold(e[n_bins - 1], |acc, v| acc.max(*v));
+            e.truncate(n_bins);
+            e[n_bins - 1] = last;
+            e
+        });
+        let rms_distance =
+            m.rms_distances.iter().zip(&self.points).map(|((xc, yc), (_, _, rms))| (format!("{xc},{yc}"), rms.value().unwrap_or(f64::NAN))).collect();
+        let max_abs_after = m.max_abs_after.iter().zip(&self.late_peaks).map(|((col, after), (_, peak))| (format!("{col},{after}"), *peak)).collect();
+        Ok(Metrics {
+            diverged: false,
+            rms,
+            rms_window: m.rms_window,
+            final_distance: self.final_distance,
+            max_distance: self.max_distance,
+            max_tau_u: self.peaks[0],
+            max_tau_r: self.peaks[1],
+            max_tau_u_after_5: self.peaks[2],
+            max_tau_r_after_5: self.peaks[3],
+            tau_r_limit: m.tau_r_limit,
+            at_limit_after_30: (m.tau_r_limit.is_some() && self.late > 0).then(|| self.at_limit as f64 / self.late as f64),
+            loop_ms: loop_time.as_secs_f64() * 1e3,
+            envelope: Envelope { bin: m.envelope_bin, tau_u, tau_r, distance },
+            rms_distance,
+            max_abs_after,
+        })
     }
-    let mut max_abs_after = BTreeMap::new();
-    for (col, after) in &m.max_abs_after {
-        max_abs_after.insert(format!("{col},{after}"), max_abs(run.column(col)?, *after));
+}
+
+impl Sink for Measure {
+    fn columns(&mut self, columns: &[String]) -> Result<(), String> {
+        let at = |name: &str| columns.iter().position(|n| n == name).ok_or_else(|| format!("no column {name}"));
+        if !(self.m.envelope_bin > 0.0 && self.m.envelope_bin.is_finite()) {
+            return Err(format!("an envelope bin of {} s: must be positive", self.m.envelope_bin));
+        }
+        self.c = Columns::of(columns)?;
+        self.tau = (at("tau_u")?, at("tau_r")?);
+        self.points = self.m.rms_distances.iter().map(|(x, y)| Ok((at(x)?, at(y)?, Rms::default()))).collect::<Result<_, String>>()?;
+        self.late_peaks = self.m.max_abs_after.iter().map(|(col, _)| Ok((at(col)?, 0.0))).collect::<Result<_, String>>()?;
+        Ok(())
     }
-    Ok(Metrics {
-        diverged: false,
-        rms,
-        rms_window: m.rms_window,
-        final_distance: rows.last().map_or(f64::NAN, |r| c.distance(r)),
-        max_distance: rows.iter().map(|r| c.distance(r)).fold(0.0, f64::max),
-        max_tau_u: max_abs(tu, f64::NEG_INFINITY),
-        max_tau_r: max_abs(tr, f64::NEG_INFINITY),
-        max_tau_u_after_5: max_abs(tu, PEAKS_AFTER),
-        max_tau_r_after_5: max_abs(tr, PEAKS_AFTER),
-        tau_r_limit: m.tau_r_limit,
-        at_limit_after_30: at_limit,
-        loop_ms: run.loop_time.as_secs_f64() * 1e3,
-        envelope: Envelope { bin: m.envelope_bin, tau_u, tau_r, distance },
-        rms_distance,
-        max_abs_after,
-    })
+
+    fn row(&mut self, r: &[f64]) {
+        let (c, m) = (&self.c, &self.m);
+        let (t, d, u, q) = (r[c.t], c.distance(r), r[self.tau.0].abs(), r[self.tau.1].abs());
+        let in_window = t >= m.rms_window.0 && t <= m.rms_window.1;
+        if in_window {
+            self.rms.add(d);
+        }
+        (self.final_distance, self.max_distance, self.last_t) = (d, self.max_distance.max(d), t);
+        (self.peaks[0], self.peaks[1]) = (self.peaks[0].max(u), self.peaks[1].max(q));
+        if t >= PEAKS_AFTER {
+            (self.peaks[2], self.peaks[3]) = (self.peaks[2].max(u), self.peaks[3].max(q));
+        }
+        if t >= LIMIT_AFTER {
+            self.late += 1;
+            self.at_limit += m.tau_r_limit.is_some_and(|limit| q >= limit) as usize;
+        }
+        let i = (t / m.envelope_bin) as usize;
+        for (e, value) in self.envelope.iter_mut().zip([u, q, d]) {
+            if e.len() <= i {
+                e.resize(i + 1, 0.0);
+            }
+            e[i] = e[i].max(value);
+        }
+        for (x, y, rms) in self.points.iter_mut().filter(|_| in_window) {
+            rms.add((r[*x] - r[c.x_r]).hypot(r[*y] - r[c.y_r]));
+        }
+        for ((col, peak), (_, after)) in self.late_peaks.iter_mut().zip(&m.max_abs_after) {
+            if t >= *after {
+                *peak = peak.max(r[*col].abs());
+            }
+        }
+    }
 }
 
 /// serde_json's compact form with every number in Rust's shortest round-trip form, as in the
@@ -249,6 +351,17 @@ mod tests {
         assert!(line.ends_with(r#""rms_distance":{"x,y":7.0710678118654755},"max_abs_after":{"tau_r,30":2.0,"tau_u,0":7.0}}"#), "{line}");
         let unknown = Settings { rms_distances: vec![("x_t".into(), "y".into())], ..settings };
         assert!(measure(&r, &unknown).is_err());
+    }
+
+    #[test]
+    fn a_row_on_the_last_bins_end_counts_in_the_last_bin() {
+        // Bins of 50 s up to t = 100 s: two, the row at 100 s in the second, as at 50 s.
+        let r = run(&[[0.0, 3.0, 4.0, 0.0, 0.0, -7.0, 1.0], [50.0, 1.0, 1.0, 1.0, 1.0, 2.0, -2.0], [100.0, 6.0, 8.0, 0.0, 0.0, 1.0, 0.5]]);
+        let m = measure(&r, &Settings::new((0.0, 100.0), None, 50.0)).expect("measured");
+        assert_eq!(m.envelope, Envelope { bin: 50.0, tau_u: vec![7.0, 2.0], tau_r: vec![1.0, 2.0], distance: vec![5.0, 10.0] });
+        assert_eq!((m.at_limit_after_30, m.rms), (None, (125.0f64 / 3.0).sqrt()));
+        let short = measure(&run(&[[0.0, 3.0, 4.0, 0.0, 0.0, -7.0, 1.0]]), &Settings::new((0.0, 1.0), None, 1.0)).expect("one row");
+        assert_eq!(short.envelope.distance, vec![5.0], "at least one bin");
     }
 
     #[test]
