@@ -40,7 +40,8 @@
 //! 30 s); a column the run does not record is an error. A run that fails after initialisation (fmi2Discard or
 //! fmi2Error from a doStep, a non-finite value, or with `--diverge-at D` a distance above D m)
 //! is then a result, `{"diverged": true, "t": .., "reason": ..}` with exit code 0, never
-//! numbers; errors before the loop still exit with code 1.
+//! numbers; errors before the loop still exit with code 1. Without `--csv` such a run keeps no
+//! rows and reads only the outputs its metrics use and the loop feeds on: the same line, for less.
 //!
 //! `--batch FILE|-` (for examples/robustness.py: many draws per process) runs one run per line
 //! of FILE, or of standard input for `-`: each line a JSON list of the arguments that run adds to
