@@ -5,8 +5,8 @@
 //! and prints on standard output the very line such a run prints on its own, in the order of
 //! the lines. The FMUs are loaded once, on first use (one extraction, one `dlopen` each), and
 //! every run instantiates them afresh, so the runs are those of separate processes to the bit,
-//! without a process start and three FMU loads each (examples/robustness.py: a few tens of ms
-//! per run, against 45-90 ms for the loop itself).
+//! without a process start and three FMU loads each (for examples/robustness.py: about 20 ms
+//! per run, against 40-75 ms for the loop itself).
 //!
 //! A run that fails (a bad option or value in its line, an error before the loop: what makes a
 //! run on its own exit with code 1) prints `{"failed":true,"run":N,"error":"..."}` in its place,
