@@ -7,6 +7,17 @@ fn values() -> Values {
     Values::start(V::ALL)
 }
 
+/// A submarine initialised at `t0` with the parameters `set`, and its values.
+fn started(set: &[(V, f64)], t0: f64) -> (MotherSubmarine, Values) {
+    let mut v = values();
+    for &(var, x) in set {
+        v.set(var.idx(), x);
+    }
+    let mut m = MotherSubmarine::new();
+    m.initialize(&mut v, t0).unwrap();
+    (m, v)
+}
+
 /// A step and a read after it, as through the FMI layer: the step is worked out at the read.
 fn step(m: &mut MotherSubmarine, v: &mut Values, t: f64, h: f64) {
     m.do_step(v, t, h).unwrap();
@@ -15,9 +26,7 @@ fn step(m: &mut MotherSubmarine, v: &mut Values, t: f64, h: f64) {
 
 #[test]
 fn follows_eq_41() {
-    let mut m = MotherSubmarine::new();
-    let mut v = values();
-    m.initialize(&mut v, 0.0).unwrap();
+    let (mut m, mut v) = started(&[], 0.0);
     let mut t = 0.0;
     for _ in 0..3000 {
         step(&mut m, &mut v, t, 0.1);
@@ -30,12 +39,7 @@ fn follows_eq_41() {
 #[test]
 fn heading_is_continuous_on_a_circle() {
     // A circle of radius 10 m at 1 rad/s: the heading grows without bound, no jumps.
-    let mut v = values();
-    for (var, x) in [(V::A_x, 10.0), (V::w_x, 1.0), (V::phi_x, PI / 2.0), (V::A_y, 10.0), (V::w_y, 1.0), (V::phi_y, 0.0)] {
-        v.set(var.idx(), x);
-    }
-    let mut m = MotherSubmarine::new();
-    m.initialize(&mut v, 0.0).unwrap();
+    let (mut m, mut v) = started(&[(V::A_x, 10.0), (V::w_x, 1.0), (V::phi_x, PI / 2.0), (V::A_y, 10.0), (V::w_y, 1.0), (V::phi_y, 0.0)], 0.0);
     let psi0 = v.get(V::psi.idx());
     let mut t = 0.0;
     let mut prev = psi0;
@@ -54,9 +58,7 @@ fn heading_is_continuous_on_a_circle() {
 #[test]
 fn heading_does_not_depend_on_the_communication_step() {
     let run = |h: f64, n: usize| {
-        let mut v = values();
-        let mut m = MotherSubmarine::new();
-        m.initialize(&mut v, 0.0).unwrap();
+        let (mut m, mut v) = started(&[], 0.0);
         for i in 0..n {
             step(&mut m, &mut v, i as f64 * h, h);
         }
@@ -69,11 +71,7 @@ fn heading_does_not_depend_on_the_communication_step() {
 
 #[test]
 fn stationary_target_holds_its_heading() {
-    let mut v = values();
-    v.set(V::A_x.idx(), 0.0);
-    v.set(V::A_y.idx(), 0.0);
-    let mut m = MotherSubmarine::new();
-    m.initialize(&mut v, 0.0).unwrap();
+    let (mut m, mut v) = started(&[(V::A_x, 0.0), (V::A_y, 0.0)], 0.0);
     step(&mut m, &mut v, 0.0, 1.0);
     assert_eq!(v.get(V::psi.idx()), 0.0);
     assert_eq!(v.get(V::r.idx()), 0.0);
@@ -84,12 +82,7 @@ fn stationary_target_holds_its_heading() {
 /// before step i, the submarine runs on `ahead` steps' worth (other fixes made), and the
 /// saved state comes back before step i is taken.
 fn run_with_restore(set: &[(V, f64)], h: f64, n: usize, restore_at: Option<usize>, ahead: f64) -> Values {
-    let mut v = values();
-    for &(var, x) in set {
-        v.set(var.idx(), x);
-    }
-    let mut m = MotherSubmarine::new();
-    m.initialize(&mut v, 0.0).unwrap();
+    let (mut m, mut v) = started(set, 0.0);
     for i in 0..n {
         if restore_at == Some(i) {
             let mut w = StateWriter::default();
@@ -112,9 +105,7 @@ fn fix_outputs(v: &Values) -> (f64, f64, f64, f64) {
 
 #[test]
 fn fixes_with_the_defaults_arrive_half_a_second_late_once_a_second() {
-    let mut v = values();
-    let mut m = MotherSubmarine::new();
-    m.initialize(&mut v, 0.0).unwrap();
+    let (mut m, mut v) = started(&[], 0.0);
     assert_eq!(fix_outputs(&v), (0.0, 0.0, -1.0, 0.0));
     let schedule = fix_schedule(&v);
     let mut t = 0.0;
@@ -153,11 +144,7 @@ fn fixes_do_not_depend_on_the_communication_step_nor_on_a_restored_state() {
 
 #[test]
 fn a_late_start_makes_no_fixes_before_it_and_zero_latency_delivers_at_once() {
-    let mut v = values();
-    v.set(V::fix_latency.idx(), 0.0);
-    v.set(V::fix_sigma.idx(), 0.0);
-    let mut m = MotherSubmarine::new();
-    m.initialize(&mut v, 10.0).unwrap();
+    let (mut m, mut v) = started(&[(V::fix_latency, 0.0), (V::fix_sigma, 0.0)], 10.0);
     assert_eq!(fix_outputs(&v), (100.0 * 0.2f64.sin(), 50.0 * 0.4f64.sin(), 10.0, 1.0));
     step(&mut m, &mut v, 10.0, 2.5);
     assert_eq!(fix_outputs(&v), (100.0 * 0.24f64.sin(), 50.0 * 0.48f64.sin(), 12.0, 3.0));
@@ -168,11 +155,7 @@ fn a_late_start_makes_only_the_fixes_of_its_own_time() {
     // At 1e15 s a relative tolerance of 1e-9 is 11.6 days: the start took in millions of
     // fixes, the newest measured long after it.
     for (t0, period) in [(1e15, 1.0), (4.5e12, 1e-3)] {
-        let mut v = values();
-        v.set(V::fix_period.idx(), period);
-        v.set(V::fix_latency.idx(), 0.0);
-        let mut m = MotherSubmarine::new();
-        m.initialize(&mut v, t0).unwrap();
+        let (_, v) = started(&[(V::fix_period, period), (V::fix_latency, 0.0)], t0);
         let (_, _, t_fix, n_fix) = fix_outputs(&v);
         assert!(n_fix <= 1.0 + 2.0 * t0 * f64::EPSILON / period, "{t0}: {n_fix} fixes at the start");
         assert!((t_fix - t0).abs() <= 2.0 * t0 * f64::EPSILON, "{t0}: the newest fix was measured at {t_fix}");
@@ -205,10 +188,7 @@ fn the_segment_manoeuvre_is_a_pure_function_of_time_whatever_the_step_or_a_resto
 
 #[test]
 fn the_segment_heading_is_continuous_and_its_rate_is_r() {
-    let mut v = values();
-    v.set(V::manoeuvre.idx(), 1.0);
-    let mut m = MotherSubmarine::new();
-    m.initialize(&mut v, 0.0).unwrap();
+    let (mut m, mut v) = started(&[(V::manoeuvre, 1.0)], 0.0);
     let mut prev = v.get(V::psi.idx());
     for i in 0..3000 {
         let r0 = v.get(V::r.idx());
@@ -223,10 +203,7 @@ fn the_segment_heading_is_continuous_and_its_rate_is_r() {
 
 #[test]
 fn a_late_start_on_the_segment_manoeuvre_is_bounded_work() {
-    let mut v = values();
-    v.set(V::manoeuvre.idx(), 1.0);
-    let mut m = MotherSubmarine::new();
-    m.initialize(&mut v, 1e15).unwrap();
+    let (mut m, mut v) = started(&[(V::manoeuvre, 1.0)], 1e15);
     step(&mut m, &mut v, 1e15, 1.0);
     assert!([V::x, V::y, V::psi, V::U, V::r].iter().all(|var| v.get(var.idx()).is_finite()));
 }
@@ -249,12 +226,7 @@ fn an_inconsistent_state_is_refused() {
 /// The outputs after `n` steps of `h` (with the parameters `set`), read after every step or,
 /// with `read_every` = k, after every k-th step only (and after the last if `read_last`).
 fn deferred_run(set: &[(V, f64)], h: f64, n: usize, read_every: usize, read_last: bool) -> (Vec<f64>, MotherSubmarine) {
-    let mut v = values();
-    for &(var, x) in set {
-        v.set(var.idx(), x);
-    }
-    let mut m = MotherSubmarine::new();
-    m.initialize(&mut v, 0.0).unwrap();
+    let (mut m, mut v) = started(set, 0.0);
     for i in 0..n {
         let t = i as f64 * h;
         m.do_step(&mut v, t, h).unwrap();
