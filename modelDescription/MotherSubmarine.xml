@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MotherSubmarine" guid="{26e5e60a-8d2e-da78-6731-326f9ef18c90}" description="The manoeuvring mother submarine of Xu, Wang, Zhang (2015), eq. (41) or a seeded segment manoeuvre: position and heading of the target, and its acoustic fixes" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MotherSubmarine" guid="{aec7439b-4604-b324-6533-6339a3ea67bb}" description="The manoeuvring mother submarine of Xu, Wang, Zhang (2015), eq. (41) or a seeded segment manoeuvre: position and heading of the target, and its acoustic fixes" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MotherSubmarine" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -54,7 +54,7 @@
     <ScalarVariable name="y_0" valueReference="7" description="Offset of the y motion (0 in the paper)" causality="parameter" variability="tunable" initial="exact">
       <Real start="0.0" unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="h_max" valueReference="8" description="Largest internal step for unwrapping the heading (the heading may turn less than pi per step)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="h_max" valueReference="8" description="Spacing of the grid t_0 + k h_max on which the heading is unwrapped, whatever the communication steps (the heading may turn less than pi per spacing)" causality="parameter" variability="fixed" initial="exact">
       <Real start="0.1" unit="s" min="1e-6"/>
     </ScalarVariable>
     <ScalarVariable name="x" valueReference="9" description="Position x_r = x_0 + A_x sin(w_x t + phi_x), eq. (41) (manoeuvre = 1: the segment path)" causality="output" variability="continuous" initial="calculated">

@@ -10,7 +10,7 @@ algorithm and integrators:
 - at t_k = k * step the controller sees the submarine's and the plant's outputs at t_k and
   answers tau at t_k (direct feed-through); the row is recorded; then all three advance to
   t_{k+1} with their inputs held (zero-order hold);
-- the submarine is closed form, its heading unwrapped on internal steps of at most h_max;
+- the submarine is closed form, its heading unwrapped on the grid t0 + k h_max;
 - the plant integrates eq. (1)-(2) with Butcher's sixth-order Runge-Kutta method on equal
   internal steps of at most h_max, the disturbance eq. (42)-(43) evaluated at each stage's time;
   a step in which u, v or r changes sign is cut at the crossing (up to three times);
@@ -102,26 +102,31 @@ def submarine_kinematics(p, t):
 
 
 class Submarine:
-    """Eq. (41); the heading is the course atan2(y_r', x_r') on the branch nearest its last value."""
+    """Eq. (41); the heading is the course atan2(y_r', x_r'), unwrapped on the grid t0 + k h_max:
+    tracked from one grid point to the next (the branch nearest the last), and at any other time
+    the branch nearest to that of the grid's last point before it."""
 
     def __init__(self, p, t0):
         self.p = p
         _, _, xd, yd, _, _ = submarine_kinematics(p, t0)
         self.psi = math.atan2(yd, xd) if math.hypot(xd, yd) >= U_MIN else 0.0
+        self.t0, self.k, self.grid_psi = t0, 0, self.psi
         self.t = t0
 
-    def _follow(self, t):
+    def _towards(self, t, previous):
         _, _, xd, yd, _, _ = submarine_kinematics(self.p, t)
-        if math.hypot(xd, yd) >= U_MIN:
-            a = math.atan2(yd, xd)
-            self.psi = a + TWO_PI * round((self.psi - a) / TWO_PI)
+        if math.hypot(xd, yd) < U_MIN:
+            return previous
+        a = math.atan2(yd, xd)
+        return a + TWO_PI * round((previous - a) / TWO_PI)
 
     def step(self, t, h):
-        n, dt = substeps(h, self.p["h_max"])
-        for i in range(1, n):
-            self._follow(t + i * dt)
-        self._follow(t + h)
-        self.t = t + h
+        end = t + h
+        while (t_k := self.t0 + (self.k + 1) * self.p["h_max"]) <= end:
+            self.grid_psi = self._towards(t_k, self.grid_psi)
+            self.k += 1
+        self.psi = self._towards(end, self.grid_psi)
+        self.t = end
 
     def outputs(self):
         x, y, xd, yd, xdd, ydd = submarine_kinematics(self.p, self.t)

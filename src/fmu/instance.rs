@@ -125,12 +125,16 @@ pub struct Instance<M: Model> {
     /// The computed values before a computation that may fail, so that a failure puts them
     /// back (allocated once: a step allocates nothing).
     scratch: Box<[f64]>,
+    /// A model that defers its step ([`Model::DEFERS_STEP`]) as it stood before its pending
+    /// steps were worked out, so that a read whose work fails leaves the instance as it was,
+    /// the steps still pending.
+    model_before: M,
 }
 
 impl<M: Model> Default for Instance<M> {
     fn default() -> Self {
         let computed: Box<[usize]> = M::variables().iter().enumerate().filter(|(_, v)| is_computed(v)).map(|(i, _)| i).collect();
-        Instance { core: Core::fresh(), scratch: vec![0.0; computed.len()].into(), computed }
+        Instance { core: Core::fresh(), scratch: vec![0.0; computed.len()].into(), computed, model_before: M::new() }
     }
 }
 
@@ -224,6 +228,18 @@ pub fn check_tolerance(tolerance: f64) -> Result<(), String> {
     }
 }
 
+#[cold]
+fn could_not_compute(why: &str, deferred: bool) -> String {
+    if deferred {
+        format!(
+            "could not work out the steps taken since the outputs were last computed: {why}; the instance is as it was before this call, \
+those steps still pending (reset it, or set an FMU state saved before them)"
+        )
+    } else {
+        format!("could not compute the outputs: {why}")
+    }
+}
+
 /// Why a communication step from `t` over `h` is refused (the checks of [`Instance::do_step`],
 /// in order), out of line so that the common path stays short.
 #[cold]
@@ -300,13 +316,19 @@ impl<M: Model> Instance<M> {
     /// output is not finite, every value is put back and the outputs stay out of date, so that
     /// no later call (in this phase or after Terminate) can return them. A failed step leaves
     /// the model as it was ([`Model::do_step`]), so in Error too the outputs are those of the
-    /// last communication point with the inputs now set.
+    /// last communication point with the inputs now set. A model that defers its step is put
+    /// back too, its steps still pending: a failed read changes nothing, and fails again the
+    /// same way until the instance is reset or given an FMU state.
     pub fn update_outputs(&mut self) -> Result<(), ModelError> {
         if !self.core.dirty {
             return Ok(());
         }
         let core = &mut self.core;
         back_up(&core.values, &self.computed, &mut self.scratch);
+        let deferred = M::DEFERS_STEP && core.after_step;
+        if deferred {
+            self.model_before.clone_from(&core.model);
+        }
         let result = match core.phase {
             Phase::Initialization => core.model.initialize(&mut core.values, core.start_time),
             Phase::Step | Phase::StepDiscarded | Phase::Terminated | Phase::Error if core.after_step => {
@@ -321,7 +343,12 @@ impl<M: Model> Instance<M> {
         .and_then(|()| check_computed::<M>(&core.values, &self.computed));
         match result {
             Ok(()) => (core.dirty, core.after_step) = (false, false),
-            Err(_) => put_back(&mut core.values, &self.computed, &self.scratch),
+            Err(_) => {
+                put_back(&mut core.values, &self.computed, &self.scratch);
+                if deferred {
+                    core.model.clone_from(&self.model_before);
+                }
+            }
         }
         result
     }
@@ -341,7 +368,8 @@ impl<M: Model> Instance<M> {
             }
         }
         if n > 0 {
-            self.update_outputs().map_err(|e| Fail::Refused(format!("could not compute the outputs: {}", e.message())))?;
+            let deferred = M::DEFERS_STEP && self.core.after_step;
+            self.update_outputs().map_err(|e| Fail::Refused(could_not_compute(e.message(), deferred)))?;
         }
         for i in 0..n {
             match slot(i).map_err(Fail::Refused)? {

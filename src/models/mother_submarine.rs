@@ -3,7 +3,8 @@
 //! phases added so that a scenario can move or shift it.
 //!
 //! Heading is the course angle psi_r = atan2(y_r', x_r'), kept continuous through ±pi by
-//! unwrapping on internal steps of at most `h_max`. The true speed and yaw rate are outputs
+//! unwrapping on the grid t_0 + k h_max from the start time, whatever the communication steps
+//! and reads: the heading at any time is the branch nearest to the grid's last value before it. The true speed and yaw rate are outputs
 //! for diagnostics and plots only: the paper's controller must never need them.
 //!
 //! `manoeuvre` = 1 replaces eq. (41) by a seeded sequence of turn-and-speed segments within
@@ -34,7 +35,7 @@ variables! {
         w_y = Variable::real("Angular frequency of the y motion, eq. (41)").parameter(0.04).tunable().unit(RAD_PER_S),
         phi_y = Variable::real("Phase of the y motion (0 in the paper)").parameter(0.0).tunable().unit(RAD),
         y_0 = Variable::real("Offset of the y motion (0 in the paper)").parameter(0.0).tunable().unit(M),
-        h_max = Variable::real("Largest internal step for unwrapping the heading (the heading may turn less than pi per step)")
+        h_max = Variable::real("Spacing of the grid t_0 + k h_max on which the heading is unwrapped, whatever the communication steps (the heading may turn less than pi per spacing)")
             .parameter(0.1).unit(S).min(1e-6),
         x = Variable::real("Position x_r = x_0 + A_x sin(w_x t + phi_x), eq. (41) (manoeuvre = 1: the segment path)")
             .output().unit(M).initial_depends_on(PATH_KNOWNS),
@@ -122,17 +123,22 @@ fn segments(v: &Values) -> Option<Segments> {
         .then(|| Segments::new(v.get_int(V::manoeuvre_seed.idx()), Segments::start_of(&figure_eight(v)), ENVELOPE))
 }
 
-/// The internal state: the heading's last value (which fixes its branch), the fixes received
-/// so far, for the segment manoeuvre its path, and the steps taken but not yet worked out.
+/// The internal state: the heading's unwrapping grid, the heading worked out last, the fixes
+/// received so far, for the segment manoeuvre its path, and the steps taken but not yet worked
+/// out.
 ///
 /// A step only takes note of itself ([`Model::DEFERS_STEP`]): the target has no input, so its
 /// outputs at the end of a step are a function of time and the parameters, and the work (the
 /// heading's unwrapping, the fixes delivered) is done when an output is first read after it.
-/// A master that reads at every step gets the same values, bit for bit, at the same cost as
-/// from an eager step; one that steps faster than it reads pays for the reads only.
+/// The heading is unwrapped on a grid fixed by the start time and `h_max` ([`Grid`]), never on
+/// the steps' or the reads' own times, so a master gets the same values, bit for bit, whether
+/// it reads after every step or once in a while; one that steps faster than it reads pays for
+/// the reads only.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MotherSubmarine {
+    /// The heading at the time worked out last (an output).
     psi: f64,
+    grid: Grid,
     fixes: Receiver,
     /// `manoeuvre` = 1: the segment path twice, one cursor for the true outputs and one for
     /// the fixes (which read it a latency earlier), so that each only moves forward. Derived
@@ -142,8 +148,51 @@ pub struct MotherSubmarine {
     pending: Option<Pending>,
 }
 
-/// Steps taken and not worked out: from `from` (where `psi` and the fixes stand) over `h` to
-/// `to`. One step of h from t is exactly (t, h, t + h), as an eager step evaluates it; steps
+/// Where eq. (41)'s heading is unwrapped: the points t_k = t0 + k h_max. The heading is
+/// tracked from one grid point to the next (the branch nearest to the last), and its value at
+/// any other time t is the branch nearest to that of the last grid point at or before t. So the
+/// heading at t depends on t and the parameters only, not on which times it was computed at
+/// before: a read after every step and a read after many give the same bits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Grid {
+    t0: f64,
+    /// The last grid point reached: the largest k with t_k <= `t`.
+    k: u64,
+    /// The heading at t_k.
+    psi: f64,
+    /// The time worked out last (the end of the last span).
+    t: f64,
+}
+
+impl Grid {
+    fn at(&self, k: u64, h_max: f64) -> f64 {
+        self.t0 + k as f64 * h_max
+    }
+
+    /// The grid point after t_k: t_{k+1}, or where the time's resolution is coarser than
+    /// h_max, the first one whose time is later than t_k's (a function of k alone, so the
+    /// same however the work is split).
+    fn next(&self, h_max: f64) -> (u64, f64) {
+        let t = self.at(self.k, h_max);
+        let mut ahead = 1u64;
+        loop {
+            let k = self.k.saturating_add(ahead);
+            let t_k = self.at(k, h_max);
+            if t_k > t || k == u64::MAX {
+                return (k, t_k);
+            }
+            ahead = ahead.saturating_mul(2);
+        }
+    }
+
+    /// Is the grid where work stopped at `t`: t_k at or before it, the next point after it?
+    fn is_sound(&self, h_max: f64) -> bool {
+        [self.t0, self.psi, self.t].iter().all(|x| x.is_finite()) && self.at(self.k, h_max) <= self.t && self.next(h_max).1 > self.t
+    }
+}
+
+/// Steps taken and not worked out: from `from` (where the heading and the fixes stand) over `h`
+/// to `to`. One step of h from t is exactly (t, h, t + h), as an eager step evaluates it; steps
 /// taken one after another without a read merge into one span, up to `limit`: one call's work
 /// ([`MAX_INTERNAL_STEPS`] internal steps) from `from`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -172,6 +221,11 @@ impl Pending {
     }
 }
 
+/// How far, relative to the time, the time worked out last may lie from where the next steps
+/// begin in a serialised state: a span ends at t + h, the clock's next time is t_0 + n h, a few
+/// roundings apart.
+const WORKED_OUT_SLACK: f64 = 1.0 / (1u64 << 40) as f64;
+
 fn fix_schedule(v: &Values) -> FixSchedule {
     FixSchedule {
         period: v.get(V::fix_period.idx()),
@@ -183,11 +237,13 @@ fn fix_schedule(v: &Values) -> FixSchedule {
 }
 
 impl MotherSubmarine {
-    /// Moves the heading to the motion `k` (of speed `u`) along the branch nearest to its last
-    /// value.
-    fn track_heading(&mut self, k: &Kinematics, u: f64) {
+    /// The heading of the motion `k` (of speed `u`) on the branch nearest to `previous`, or
+    /// `previous` where the target is too slow to have a course.
+    fn heading_towards(k: &Kinematics, u: f64, previous: f64) -> f64 {
         if u >= U_MIN {
-            self.psi = unwrap_towards(k.y_dot, k.x_dot, self.psi).0;
+            unwrap_towards(k.y_dot, k.x_dot, previous).0
+        } else {
+            previous
         }
     }
 
@@ -237,8 +293,8 @@ impl MotherSubmarine {
     }
 
     /// Works out the steps of `span` with the parameters in `values`: the heading tracked on
-    /// internal steps of at most h_max, the fixes delivered by its end. The motion at its end
-    /// and its speed.
+    /// the grid points up to its end ([`Grid`]), the fixes delivered by its end. The motion at
+    /// its end and its speed.
     #[inline(never)]
     fn work_out(&mut self, values: &Values, span: Pending) -> (Kinematics, f64) {
         self.sync_paths(values);
@@ -251,17 +307,24 @@ impl MotherSubmarine {
             }
             None => {
                 let fig = figure_eight(values);
-                let (n, dt) = crate::numerics::substeps(span.h, values.get(V::h_max.idx()));
-                for i in 1..n {
-                    let k = fig.at(span.from + i as f64 * dt);
-                    self.track_heading(&k, k.speed());
+                let h_max = values.get(V::h_max.idx());
+                let grid = &mut self.grid;
+                loop {
+                    let (next, t) = grid.next(h_max);
+                    if !(t <= span.to) {
+                        break;
+                    }
+                    let k = fig.at(t);
+                    grid.psi = Self::heading_towards(&k, k.speed(), grid.psi);
+                    grid.k = next;
                 }
                 let k = fig.at(span.to);
                 let u = k.speed();
-                self.track_heading(&k, u);
+                self.psi = Self::heading_towards(&k, u, grid.psi);
                 (k, u)
             }
         };
+        self.grid.t = span.to;
         self.receive_fixes(values, span.to);
         (k, u)
     }
@@ -282,7 +345,13 @@ impl Model for MotherSubmarine {
     }
 
     fn new() -> Self {
-        MotherSubmarine { psi: 0.0, fixes: Receiver { next: 0, count: 0, last: None }, paths: None, pending: None }
+        MotherSubmarine {
+            psi: 0.0,
+            grid: Grid { t0: 0.0, k: 0, psi: 0.0, t: 0.0 },
+            fixes: Receiver { next: 0, count: 0, last: None },
+            paths: None,
+            pending: None,
+        }
     }
 
     fn initialize(&mut self, values: &mut Values, t0: f64) -> Result<(), ModelError> {
@@ -299,6 +368,7 @@ impl Model for MotherSubmarine {
                 k
             }
         };
+        self.grid = Grid { t0, k: 0, psi: self.psi, t: t0 };
         self.fixes = Receiver::new(&fix_schedule(values), t0);
         self.receive_fixes(values, t0);
         self.pending = None;
@@ -306,7 +376,7 @@ impl Model for MotherSubmarine {
         Ok(())
     }
 
-    /// The heading is tracked on internal steps of h_max, and a step takes in every fix
+    /// The heading is tracked on the grid of h_max, and a step takes in every fix
     /// delivered during it: the smaller of the two sets the work.
     fn internal_step(values: &Values) -> Option<(f64, &'static str)> {
         let (h_max, period) = (values.get(V::h_max.idx()), values.get(V::fix_period.idx()));
@@ -338,6 +408,8 @@ impl Model for MotherSubmarine {
             out.f64s(&[p.from, p.h, p.to]);
         }
         out.f64(self.psi);
+        out.f64s(&[self.grid.t0, self.grid.psi, self.grid.t]);
+        out.u64(self.grid.k);
         out.u64(self.fixes.next);
         out.u64(self.fixes.count);
         out.bool(self.fixes.last.is_some());
@@ -357,6 +429,9 @@ impl Model for MotherSubmarine {
             None
         };
         let psi = input.f64()?;
+        let mut grid = [0.0; 3];
+        input.f64s_into(&mut grid)?;
+        let grid = Grid { t0: grid[0], psi: grid[1], t: grid[2], k: input.u64()? };
         let (next, count) = (input.u64()?, input.u64()?);
         let last = if input.bool()? {
             let k = input.u64()?;
@@ -369,9 +444,17 @@ impl Model for MotherSubmarine {
         let fixes = Receiver { next, count, last };
         // The heading and the fixes stand where the steps not worked out begin.
         let at = |t: f64| pending.map_or(t, |p| p.from);
-        if !psi.is_finite() || t.is_some_and(|t| !fixes.is_consistent_at(&fix_schedule(values), at(t))) {
+        // The time worked out last is where the steps not worked out begin (within the few
+        // roundings by which a span's end and the clock's next time differ), and on eq. (41)
+        // the heading grid ends there, which also bounds the work of the next read.
+        let figure = values.get_int(V::manoeuvre.idx()) == 0;
+        let h_max = values.get(V::h_max.idx());
+        let grid_sound = [grid.t0, grid.psi, grid.t].iter().all(|x| x.is_finite())
+            && (!figure || grid.is_sound(h_max))
+            && t.is_none_or(|t| (grid.t - at(t)).abs() <= at(t).abs().max(1.0) * WORKED_OUT_SLACK);
+        if !psi.is_finite() || !grid_sound || t.is_some_and(|t| !fixes.is_consistent_at(&fix_schedule(values), at(t))) {
             return Err(
-                "the serialised MotherSubmarine state is not consistent with its time (a non-finite heading, or fixes that are not the ones made by then)"
+                "the serialised MotherSubmarine state is not consistent with its time (a non-finite heading, a heading grid that does not end there, or fixes that are not the ones made by then)"
                     .into(),
             );
         }
@@ -389,6 +472,7 @@ impl Model for MotherSubmarine {
             }
         }
         self.psi = psi;
+        self.grid = grid;
         self.fixes = fixes;
         self.pending = pending;
         self.paths = segments(values).map(|p| [p, p]);

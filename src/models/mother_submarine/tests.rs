@@ -210,11 +210,22 @@ fn a_late_start_on_the_segment_manoeuvre_is_bounded_work() {
 
 #[test]
 fn an_inconsistent_state_is_refused() {
+    // At 1.6 s, two fixes delivered (at 0.5 and 1.5 s), the heading grid's last point 1.6 s.
+    let (mut at_1_6, mut v) = started(&[], 0.0);
+    step(&mut at_1_6, &mut v, 0.0, 1.6);
+    assert_eq!((at_1_6.fixes.next, at_1_6.fixes.count, at_1_6.grid.t), (2, 2, 1.6));
     let mut w = StateWriter::default();
-    MotherSubmarine { fixes: Receiver { next: 2, count: 3, last: None }, ..MotherSubmarine::new() }.save(&mut w);
+    MotherSubmarine { fixes: Receiver { next: 2, count: 3, last: None }, ..at_1_6.clone() }.save(&mut w);
     assert!(MotherSubmarine::new().load(&values(), Some(1.6), &mut StateReader::new(&w.bytes)).is_err());
+    // A heading grid that does not end at the state's time: behind it (a backlog of work), or
+    // not the grid's last point before it.
+    for grid in [Grid { t: 1.0, ..at_1_6.grid }, Grid { k: 3, ..at_1_6.grid }, Grid { k: 17, ..at_1_6.grid }] {
+        let mut w = StateWriter::default();
+        MotherSubmarine { grid, ..at_1_6.clone() }.save(&mut w);
+        assert!(MotherSubmarine::new().load(&values(), Some(1.6), &mut StateReader::new(&w.bytes)).is_err(), "{grid:?}");
+    }
     let mut w = StateWriter::default();
-    MotherSubmarine { fixes: Receiver { next: 2, count: 2, last: None }, ..MotherSubmarine::new() }.save(&mut w);
+    MotherSubmarine { fixes: Receiver { next: 2, count: 2, last: None }, ..at_1_6 }.save(&mut w);
     assert!(MotherSubmarine::new().load(&values(), Some(1.6), &mut StateReader::new(&w.bytes)).is_ok());
     // Behind the time: a step would take in a backlog of a million fixes.
     assert!(MotherSubmarine::new().load(&values(), Some(1e6), &mut StateReader::new(&w.bytes)).is_err());
@@ -272,4 +283,119 @@ fn a_saved_state_keeps_the_steps_not_worked_out() {
     let mut w = StateWriter::default();
     forged.save(&mut w);
     assert!(MotherSubmarine::new().load(&values(), Some(12.34), &mut StateReader::new(&w.bytes)).is_err());
+}
+
+/// The outputs after the steps `hs` (from t = 0, with the parameters `set`), read after the
+/// steps whose index `read(i)` says (and after the last).
+fn scheduled_run(set: &[(V, f64)], hs: &[f64], read: impl Fn(usize) -> bool) -> Vec<f64> {
+    let (mut m, mut v) = started(set, 0.0);
+    let mut t = 0.0;
+    for (i, &h) in hs.iter().enumerate() {
+        m.do_step(&mut v, t, h).unwrap();
+        if read(i) || i + 1 == hs.len() {
+            m.outputs_after_step(&mut v, t + h).unwrap();
+        }
+        t += h;
+    }
+    v.as_slice().to_vec()
+}
+
+#[test]
+fn the_heading_does_not_depend_on_how_often_it_is_read() {
+    // A grid coarser than the heading's turns (h_max 10 s on a fast figure), and one that does
+    // not divide the step (0.084 s against 0.1 s): the same bits read once or after every step.
+    for (set, h, n) in [(&[(V::h_max, 10.0), (V::w_x, 0.2), (V::w_y, 0.4)][..], 0.01, 30_000), (&[(V::h_max, 0.084)][..], 0.1, 3000)] {
+        let hs = vec![h; n];
+        let every_step = scheduled_run(set, &hs, |_| true);
+        assert_eq!(scheduled_run(set, &hs, |_| false), every_step, "{set:?}");
+        assert_eq!(scheduled_run(set, &hs, |i| i % 977 == 3), every_step, "{set:?}");
+    }
+}
+
+#[test]
+fn the_outputs_do_not_depend_on_the_read_schedule_for_random_grids_and_steps() {
+    // A small xorshift so that the test needs no crate: grids of 0.003-30 s, figures up to
+    // 20 times faster than eq. (41), steps of 1 ms to 3 s in runs of one size, random reads.
+    let mut s = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for trial in 0..200 {
+        let set = [(V::h_max, 0.003 * 10f64.powf(4.0 * next())), (V::w_x, 0.02 * 20f64.powf(next())), (V::w_y, 0.04 * 20f64.powf(next())), (V::fix_period, 0.5 + next())];
+        let mut hs = Vec::new();
+        while hs.len() < 400 {
+            let h = 0.001 * 3000f64.powf(next());
+            hs.extend(std::iter::repeat_n(h, 1 + (next() * 50.0) as usize));
+        }
+        let p = next();
+        let reads: Vec<bool> = (0..hs.len()).map(|_| next() < p).collect();
+        assert_eq!(scheduled_run(&set, &hs, |i| reads[i]), scheduled_run(&set, &hs, |_| true), "trial {trial}: {set:?}");
+    }
+}
+
+/// Through the FMI layer: an instance initialised at 0 and stepped `n` times by `h`.
+fn instance_stepped(n: usize, h: f64) -> crate::fmu::Instance<MotherSubmarine> {
+    let mut inst = crate::fmu::Instance::<MotherSubmarine>::default();
+    inst.setup_experiment(None, 0.0, None).unwrap();
+    inst.enter_initialization();
+    inst.exit_initialization().unwrap();
+    for _ in 0..n {
+        inst.do_step(inst.now(), h).unwrap();
+    }
+    inst
+}
+
+fn set_real(inst: &mut crate::fmu::Instance<MotherSubmarine>, var: V, x: f64) -> Result<(), crate::fmu::Fail> {
+    inst.set(crate::fmu::VarType::Real, 1, |_| Ok(var.idx()), |_| x)
+}
+
+fn read_all(inst: &mut crate::fmu::Instance<MotherSubmarine>) -> Result<Vec<f64>, crate::fmu::Fail> {
+    let n = V::ALL.len();
+    let mut out = vec![0.0; n];
+    let ty = |i: usize| V::ALL[i].ty;
+    // Each type read on its own, as a master does.
+    for want in [crate::fmu::VarType::Real, crate::fmu::VarType::Integer] {
+        let idx: Vec<usize> = (0..n).filter(|&i| ty(i) == want).collect();
+        inst.get(want, idx.len(), |k| Ok(crate::fmu::Slot::Var(idx[k])), |k, x| out[idx[k]] = x)?;
+    }
+    Ok(out)
+}
+
+#[test]
+fn a_read_whose_steps_cannot_be_worked_out_changes_nothing() {
+    // w_x = 1e308 makes x' infinite: the steps go through (they are worked out later) and the
+    // read that works them out fails, leaving the instance as it was, the steps pending.
+    let mut inst = instance_stepped(10, 0.01);
+    set_real(&mut inst, V::w_x, 1e308).unwrap();
+    for _ in 0..1000 {
+        inst.do_step(inst.now(), 0.01).unwrap();
+    }
+    let snapshot = |inst: &crate::fmu::Instance<MotherSubmarine>| {
+        let c = &inst.core;
+        (c.model.clone(), c.values.as_slice().to_vec(), c.clock, c.dirty, c.after_step, c.phase, crate::fmu::saved::seal(b"testtest", "id", c))
+    };
+    let before = snapshot(&inst);
+    assert!(before.0.pending.is_some());
+    let first = read_all(&mut inst).unwrap_err();
+    assert!(first.message().contains("became") && first.message().contains("as it was before this call"), "{}", first.message());
+    assert!(snapshot(&inst) == before, "the failed read changed the instance");
+    assert_eq!(read_all(&mut inst).unwrap_err(), first);
+    // A set works the steps out first: it is refused, nothing set.
+    assert!(set_real(&mut inst, V::w_x, 0.02).is_err());
+    assert!(snapshot(&inst) == before);
+    // The instance takes its own serialised state back, and it fails the same way.
+    let mut restored = crate::fmu::Instance::<MotherSubmarine>::default();
+    restored.core = crate::fmu::saved::open(b"testtest", "id", &before.6).unwrap();
+    assert_eq!(read_all(&mut restored).unwrap_err(), first);
+    // A state saved before the parameter was set brings a working instance back.
+    let mut good = instance_stepped(10, 0.01);
+    let saved = crate::fmu::saved::seal(b"testtest", "id", &good.core);
+    good.core = crate::fmu::saved::open(b"testtest", "id", &saved).unwrap();
+    for _ in 0..1000 {
+        good.do_step(good.now(), 0.01).unwrap();
+    }
+    assert_eq!(read_all(&mut good).unwrap(), read_all(&mut instance_stepped(1010, 0.01)).unwrap());
 }
