@@ -74,6 +74,31 @@ def test_random_sequences_under_asan_find_no_anomaly(tmp_path):
     assert code == 0 and summary["anomalies"] == 0, f"{summary['anomalies']} anomalies ({kinds}):\n" + "".join(first)
 
 
+# Differential schedules of every FMU: 24,000 of them in the short run, about 3,000 on each FMU.
+DIFFERENTIAL_SCHEDULES = 24000
+
+
+def test_every_model_reads_the_same_whatever_its_read_schedule(tmp_path):
+    # MotherSubmarine's heading, read once at the end of 30,000 steps of 10 ms (h_max 10 s, w_x 0.2,
+    # w_y 0.4), was 2 pi x 2 away from the heading read after every step: the steps merged without
+    # a read were unwrapped on another grid. Every FMU, both versions, stepped and read on random
+    # schedules beside an instance that reads after every step: the same bits.
+    report = tmp_path / "differential.json"
+    code, out = fuzz("--differential", "--sanitize", "--sequences", DIFFERENTIAL_SCHEDULES, "--seed", SEED, "--jobs", 2, "--json", report, "--stop-after", 50)
+    summary = json.loads(report.read_text())
+    assert summary["sequences"] == DIFFERENTIAL_SCHEDULES and summary["calls"] > 50 * DIFFERENTIAL_SCHEDULES, out
+    kinds = ", ".join(f"{k} {n}" for k, n in sorted(summary["kinds"].items()))
+    first = [r for reports in summary["reports"].values() for r in reports[:1]]
+    assert code == 0 and summary["anomalies"] == 0, f"{summary['anomalies']} anomalies ({kinds}):\n" + "".join(first)
+
+
+def test_the_differential_mode_sees_a_difference_where_there_is_one():
+    # The check itself can fail: with --mutate-lazy the lazy instance gets one tunable parameter
+    # of its own (1.5 times the eager one's), and its reads must be reported as differences.
+    code, out = fuzz("--differential", "--mutate-lazy", "--only", "MotherSubmarine", "--sequences", 200, "--seed", SEED, "--jobs", 1)
+    assert code == 1 and re.search(r"differential-value \d+", out), out[-3000:]
+
+
 def test_a_replay_prints_every_call_of_its_sequence():
     code, out = fuzz("--replay", f"{SEED}:3")
     assert code in (0, 1), out

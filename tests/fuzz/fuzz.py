@@ -2,13 +2,16 @@
 
     python tests/fuzz/fuzz.py --dist DIST --sequences N [--sanitize] [--valgrind] [--seed S]
                               [--jobs J] [--json PATH] [--replay SEED:SEQ] [--avoid LIST]
+                              [--differential]
 
 Finds DIST/*.fmu and DIST/fmi3/*.fmu, unpacks them under target/fuzz/, writes each model's
 variables (from modelDescription.xml, through fmpy) into the table the C harness reads, builds
 the harness (tests/fuzz/*.c) with gcc against fmpy's copy of the official FMI headers, plainly
 or with AddressSanitizer and UBSan, and runs sequences [0, N) of the seed in J processes. Every
 anomaly comes with the command that replays its sequence call by call. Ends with one summary
-line; exits 1 when there was an anomaly. See tests/fuzz/README.md.
+line; exits 1 when there was an anomaly. With --differential the sequences are differential
+schedules: each FMU stepped and read on a random schedule beside an instance that reads after
+every step, the values compared bit for bit. See tests/fuzz/README.md.
 """
 
 import argparse
@@ -29,7 +32,7 @@ from concurrent.futures import ThreadPoolExecutor
 HERE = pathlib.Path(__file__).resolve().parent
 REPO = HERE.parent.parent
 OUT = REPO / "target" / "fuzz"
-SOURCES = ["fuzz_common.c", "fuzz_fmi2.c", "fuzz_fmi3.c", "fuzz_scenarios.c", "fuzz_main.c"]
+SOURCES = ["fuzz_common.c", "fuzz_fmi2.c", "fuzz_fmi3.c", "fuzz_scenarios.c", "fuzz_differential.c", "fuzz_main.c"]
 # -ffp-contract=off: the mirrored clock and tolerances are computed as the FMU computes them, without fused multiply-adds
 CFLAGS = ["-O2", "-g", "-Wall", "-Wextra", "-Werror", "-std=gnu11", "-ffp-contract=off"]
 SANITIZE = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer"]
@@ -176,6 +179,9 @@ def harness_command(exe, table, args, extra) -> list:
         replay += " --valgrind"
     if args.avoid:
         replay += f" --avoid {args.avoid}"
+    if args.differential:
+        replay += " --differential" + (" --mutate-lazy" if args.mutate_lazy else "")
+        extra = [*extra, "--differential", *(["--mutate-lazy"] if args.mutate_lazy else [])]
     cmd = [*prefix, str(exe), "--table", str(table), "--seed", str(args.seed), "--time-limit", repr(limit), "--hang-limit", repr(hang)]
     cmd += ["--max-reports", str(args.max_reports), "--replay-prefix", replay]
     if args.avoid:
@@ -314,6 +320,10 @@ def main(argv=None) -> int:
     p.add_argument("--h0", type=float, help="a scenario's ordinary step")
     p.add_argument("--steps", type=int, help="a scenario's number of ordinary steps")
     p.add_argument("--start", type=float, help="a scenario's start time")
+    p.add_argument("--differential", action="store_true",
+                   help="differential schedules instead of random sequences: each model stepped and read on a random schedule against an eager instance, values compared bit for bit (fuzz_differential.c)")
+    p.add_argument("--mutate-lazy", action="store_true",
+                   help="with --differential: the lazy instance gets one tunable parameter of its own, so that every schedule must report a difference (a check of the check)")
     p.add_argument("--avoid", default="", help="turn off generators of known defects: huge-step,huge-time,cross-model,forged,dangling")
     p.add_argument("--time-limit", type=float, default=1.0, help="seconds a call may take (scaled under valgrind)")
     p.add_argument("--hang-limit", type=float, default=2.0, help="seconds after which the watchdog ends a call (scaled under valgrind)")
@@ -382,7 +392,8 @@ def main(argv=None) -> int:
         }, indent=1) + "\n")
     kinds = ", ".join(f"{k} {n}" for k, n in sorted(totals.kinds.items()))
     stopped = f", stopped after {totals.seen} anomalies (--stop-after)" if totals.stopped else ""
-    print(f"fuzz: {totals.sequences} sequences, {totals.calls} calls, {totals.anomalies} anomalies{f' ({kinds})' if kinds else ''}, "
+    what = f"{totals.sequences} differential schedules ({totals.sequences // len(fmus)} or more on each of {len(fmus)} FMUs)" if args.differential else f"{totals.sequences} sequences"
+    print(f"fuzz: {what}, {totals.calls} calls, {totals.anomalies} anomalies{f' ({kinds})' if kinds else ''}, "
           f"{wall:.1f} s wall ({totals.calls / wall if wall else 0:.0f} calls/s), seed {args.seed}{stopped}")
     return 1 if totals.anomalies or totals.seen or "valgrind-exit" in totals.kinds else 0
 

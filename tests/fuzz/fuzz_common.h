@@ -142,6 +142,8 @@ typedef struct {
     const char *replay_prefix;/* the command that replays: "<prefix> --replay SEED:SEQ" */
     int replay_exact;         /* a scenario: the prefix is the whole command */
     int valgrind;             /* running under valgrind: check its error count after each call */
+    int differential;         /* the sequences are differential schedules (fuzz_differential.c) */
+    int mutate_lazy;          /* ... whose lazy instance gets a tunable parameter of its own */
 } Options;
 
 #define AVOID_HUGE_STEP   1u  /* steps longer than 10 s; parameters with a tiny positive minimum below 1e-3 */
@@ -209,7 +211,7 @@ void fmi3_fresh(Model *m);
 #define MAX_SBUF 6
 #define KEEP (-1) /* verdict(): the call leaves the state as it is */
 
-typedef struct {
+typedef struct Inst_ {
     int live;            /* instantiated and not freed */
     int fmi;
     Model *m;
@@ -233,6 +235,7 @@ typedef struct {
     int after_reset;     /* reset and nothing set since: an initialisation must give m->fresh */
     double stop;         /* the stop time told at initialisation, or INFINITY */
     uint64_t logs;
+    struct Inst_ *dt_source; /* a differential schedule's lazy instance: its eager twin, read for the internal step */
 } Inst;
 
 /* The log categories both FMI versions declare (src/fmu/log.rs), as bits of Inst.log_filter,
@@ -293,6 +296,7 @@ typedef struct Seq {
 extern Seq *g_seq;
 
 void run_sequence(uint64_t seq);
+void run_differential(uint64_t seq); /* fuzz_differential.c */
 int run_scenario(const char *name);
 
 /* The arguments of a scenario: variables by name, as the test that runs it gives them. */

@@ -620,11 +620,14 @@ static double read_dt(Seq *s, Inst *in, double h) {
     double vals[2];
     int n = internal_step_vars(in->m, vrs);
     if (!internal_step_may_refuse(in->m, h)) return INFINITY;
-    if (!(in->maybe & A_GET)) return NAN;
-    BEGIN(in, "fmi2GetReal", C_VALID, "nvr=%d, vr[0]=%u: the internal step, for the step's verdict", n, vrs[0]);
-    int st = API(in)->GetReal(in->c, vrs, (size_t)n, vals);
+    /* A differential schedule's lazy instance is not read here: its twin, of the same
+     * parameters, tells the internal step. */
+    Inst *src = in->dt_source ? in->dt_source : in;
+    if (!(src->maybe & A_GET)) return NAN;
+    BEGIN(src, "fmi2GetReal", C_VALID, "nvr=%d, vr[0]=%u: the internal step, for the step's verdict", n, vrs[0]);
+    int st = API(src)->GetReal(src->c, vrs, (size_t)n, vals);
     call_end(st);
-    if (verdict(in, st, C_VALID, A_GET, KEEP)) return internal_step(in->m, n, vals);
+    if (verdict(src, st, C_VALID, A_GET, KEEP)) return internal_step(in->m, n, vals);
     in->probe = 0; /* the step comes next */
     return NAN;
 }

@@ -3,9 +3,12 @@
  *
  *   fuzz --table T --seed S [--first F] [--count N] [--verbose] [--time-limit SEC]
  *        [--hang-limit SEC] [--max-reports K] [--avoid huge-step,huge-time,cross-model,forged,dangling]
- *        [--replay-prefix CMD] [--valgrind]
+ *        [--replay-prefix CMD] [--valgrind] [--differential]
  *   fuzz --table T --scenario NAME [--set VAR=X]... [--input VAR=X]... [--read VAR]... [--h H]
  *        [--h0 H0] [--steps N] [--start T] [--verbose]     (the scenarios: fuzz_scenarios.c)
+ *
+ * --differential runs differential schedules instead of random sequences (fuzz_differential.c);
+ * --mutate-lazy gives their lazy instance a tunable parameter of its own (a check of the check).
  *
  * Exit codes: 0 no anomaly, 1 anomalies, 2 usage or load error, 3 a hang (the watchdog),
  * 4 a crash (the signal handler). */
@@ -118,6 +121,8 @@ int main(int argc, char **argv) {
         else if (OPT("--steps")) g_sc.steps = atoi(v);
         else if (strcmp(a, "--verbose") == 0) g_opt.verbose = 1;
         else if (strcmp(a, "--valgrind") == 0) g_opt.valgrind = 1;
+        else if (strcmp(a, "--differential") == 0) g_opt.differential = 1;
+        else if (strcmp(a, "--mutate-lazy") == 0) g_opt.mutate_lazy = 1;
         else {
             fprintf(stderr, "fuzz: unknown argument %s (see the comment at the top of fuzz_main.c)\n", a);
             return 2;
@@ -151,7 +156,8 @@ int main(int argc, char **argv) {
         return rc == 2 ? 2 : g_stats.anomalies ? 1 : 0;
     }
     for (uint64_t q = first; q < first + count; q++) {
-        run_sequence(q);
+        if (g_opt.differential) run_differential(q);
+        else run_sequence(q);
         if ((q - first + 1) % 250 == 0) {
             printf("PROGRESS %" PRIu64 " %" PRIu64 "\n", q - first + 1, g_stats.calls);
             fflush(stdout);
