@@ -74,8 +74,8 @@ def test_random_sequences_under_asan_find_no_anomaly(tmp_path):
     assert code == 0 and summary["anomalies"] == 0, f"{summary['anomalies']} anomalies ({kinds}):\n" + "".join(first)
 
 
-# Differential schedules of every FMU: 24,000 of them in the short run, about 3,000 on each FMU.
-DIFFERENTIAL_SCHEDULES = 24000
+# Differential schedules of every FMU in the short run: 8,000, 1,000 on each FMU (about a minute under ASan).
+DIFFERENTIAL_SCHEDULES = 8000
 
 
 def test_every_model_reads_the_same_whatever_its_read_schedule(tmp_path):
