@@ -8,7 +8,7 @@ use uuv_fmi::models::{MotherSubmarine, UuvController, UuvFollowController, UuvPl
 use uuv_fmi::{fmi2, fmi3};
 
 /// One FMU, in both FMI versions.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug)]
 pub struct Fmu {
     /// modelIdentifier: the FMU is `dist/<name>.fmu` (`dist/fmi3/<name>.fmu`).
     pub name: &'static str,

@@ -16,11 +16,13 @@
 //! The build also writes the OSP configurations (`osp.rs`): dist/<Model>_OspModelDescription.xml
 //! and dist/osp/<loop>/OspSystemStructure.xml (docs/using-osp.md).
 
+mod files;
 mod fmi3;
 mod osp;
 mod ssp;
 mod windows;
 mod wiring;
+mod xml;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};

@@ -17,7 +17,9 @@ use uuv_fmi::fmu::structure::number;
 use uuv_fmi::fmu::{Causality, VarType};
 use uuv_fmi::system::Declaration;
 
+use crate::files;
 use crate::wiring::Wiring;
+use crate::xml::escape;
 
 /// The system's name: the package is `<SYSTEM>.ssp`.
 pub const SYSTEM: &str = "UuvTracking";
@@ -37,10 +39,10 @@ fn kind(c: Causality) -> Option<&'static str> {
     }
 }
 
-fn connector(name: &str, kind: &str, ty: VarType, indent: &str) -> String {
+fn connector(name: &str, kind: &str, ty: VarType, indent: &str) -> Result<String, String> {
     // No unit attribute: SSP 1.0 then takes the unit of the FMU variable, so the unit
     // definitions stay in the FMUs' model descriptions alone.
-    format!("{indent}<ssd:Connector name=\"{name}\" kind=\"{kind}\"><ssc:{}/></ssd:Connector>\n", ty.name())
+    Ok(format!("{indent}<ssd:Connector name=\"{}\" kind=\"{kind}\"><ssc:{}/></ssd:Connector>\n", escape(name)?, ty.name()))
 }
 
 /// OMSimulator decides a root system's kind from this annotation (a fixed-step master, the
@@ -65,8 +67,9 @@ pub fn system_structure(w: &Wiring) -> Result<String, String> {
     if free_names.len() != free.len() {
         return Err("ssp: two unconnected FMU inputs share a name; the system inputs need distinct names".into());
     }
-    let names: Vec<&str> = w.units.iter().map(|u| u.name.as_str()).collect();
+    let names = w.units.iter().map(|u| escape(&u.name)).collect::<Result<Vec<_>, _>>()?;
     let (lp, sc) = (w.lp, w.sc);
+    let scenario = escape(&sc.name)?;
     let mut s = String::new();
     s.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     s.push_str(&format!(
@@ -75,32 +78,30 @@ description=\"The closed loop of Xu, Wang, Zhang (2015): {} -&gt; {} -&gt; {} -&
         names[0], names[2], names[1], names[2]
     ));
     s.push_str(&format!(
-        "  <ssd:System name=\"{SYSTEM}\" description=\"{}; the {} scenario's start values in resources/{}.ssv\">\n",
-        lp.description, sc.name, sc.name
+        "  <ssd:System name=\"{SYSTEM}\" description=\"{}; the {scenario} scenario's start values in resources/{scenario}.ssv\">\n",
+        escape(&lp.description)?
     ));
     // SSP 1.0 wants at least one connector in a Connectors element: none when every input is fed.
     if !free.is_empty() {
         s.push_str("    <ssd:Connectors>\n");
         for (_, p) in &free {
-            s.push_str(&connector(&p.name, "input", p.ty, "      "));
+            s.push_str(&connector(&p.name, "input", p.ty, "      ")?);
         }
         s.push_str("    </ssd:Connectors>\n");
     }
     s.push_str(&format!(
-        "    <ssd:ParameterBindings>\n      <ssd:ParameterBinding source=\"resources/{}.ssv\"/>\n    </ssd:ParameterBindings>\n",
-        sc.name
+        "    <ssd:ParameterBindings>\n      <ssd:ParameterBinding source=\"resources/{scenario}.ssv\"/>\n    </ssd:ParameterBindings>\n"
     ));
     s.push_str("    <ssd:Elements>\n");
-    for u in &w.units {
+    for (u, name) in w.units.iter().zip(&names) {
         s.push_str(&format!(
-            "      <ssd:Component name=\"{}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{}\" implementation=\"CoSimulation\">\n",
-            u.name,
-            u.file_name()
+            "      <ssd:Component name=\"{name}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{}\" implementation=\"CoSimulation\">\n",
+            escape(&u.file)?
         ));
         s.push_str("        <ssd:Connectors>\n");
         for p in &u.ports {
             if let Some(k) = kind(p.causality) {
-                s.push_str(&connector(&p.name, k, p.ty, "          "));
+                s.push_str(&connector(&p.name, k, p.ty, "          ")?);
             }
         }
         s.push_str("        </ssd:Connectors>\n      </ssd:Component>\n");
@@ -108,12 +109,15 @@ description=\"The closed loop of Xu, Wang, Zhang (2015): {} -&gt; {} -&gt; {} -&
     s.push_str("    </ssd:Elements>\n    <ssd:Connections>\n");
     for ((a, out), (b, inp)) in &wires {
         s.push_str(&format!(
-            "      <ssd:Connection startElement=\"{}\" startConnector=\"{out}\" endElement=\"{}\" endConnector=\"{inp}\"/>\n",
-            w.units[*a].name, w.units[*b].name
+            "      <ssd:Connection startElement=\"{}\" startConnector=\"{}\" endElement=\"{}\" endConnector=\"{}\"/>\n",
+            names[*a],
+            escape(out)?,
+            names[*b],
+            escape(inp)?
         ));
     }
     for (i, p) in &free {
-        s.push_str(&format!("      <ssd:Connection startConnector=\"{0}\" endElement=\"{1}\" endConnector=\"{0}\"/>\n", p.name, w.units[*i].name));
+        s.push_str(&format!("      <ssd:Connection startConnector=\"{0}\" endElement=\"{1}\" endConnector=\"{0}\"/>\n", escape(&p.name)?, names[*i]));
     }
     s.push_str("    </ssd:Connections>\n");
     s.push_str(&omsimulator_annotation(sc.step));
@@ -128,30 +132,40 @@ description=\"The closed loop of Xu, Wang, Zhang (2015): {} -&gt; {} -&gt; {} -&
 pub fn parameter_set(w: &Wiring) -> Result<String, String> {
     let mut s = format!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<ssv:ParameterSet {NS} version=\"1.0\" name=\"{}\">\n  <ssv:Parameters>\n",
-        w.sc.name
+        escape(&w.sc.name)?
     );
     for start in w.starts()? {
         let (ty, value) = start.value.xml();
         s.push_str(&format!(
-            "    <ssv:Parameter name=\"{}.{}\"><ssv:{ty} value=\"{value}\"/></ssv:Parameter>\n",
-            w.units[start.unit].name, start.port.name
+            "    <ssv:Parameter name=\"{}\"><ssv:{ty} value=\"{}\"/></ssv:Parameter>\n",
+            escape(&format!("{}.{}", w.units[start.unit].name, start.port.name))?,
+            escape(&value)?
         ));
     }
     s.push_str("  </ssv:Parameters>\n</ssv:ParameterSet>\n");
     Ok(s)
 }
 
-/// The package of `w`: the SSD, the parameter set and the three FMUs, at `path`.
-pub fn write_package(w: &Wiring, path: &Path) -> Result<(), String> {
-    let mut files = vec![
-        ("SystemStructure.ssd".to_string(), system_structure(w)?.into_bytes()),
-        (format!("resources/{}.ssv", w.sc.name), parameter_set(w)?.into_bytes()),
-    ];
-    for u in &w.units {
-        let bytes = std::fs::read(&u.path).map_err(|e| format!("{}: {e}", u.path.display()))?;
-        files.push((format!("resources/{}", u.file_name()), bytes));
+/// The package of `w`, with `fmus` the bytes of its three units: the SSD, the parameter set and
+/// the FMUs. Its entries are plain names in `resources/`, no two of them one for Windows.
+pub fn archive(w: &Wiring, fmus: &[Vec<u8>]) -> Result<Vec<u8>, String> {
+    let mut entries = vec![(format!("{}.ssv", w.sc.name), parameter_set(w)?.into_bytes())];
+    entries.extend(w.units.iter().zip(fmus).map(|(u, bytes)| (u.file.clone(), bytes.clone())));
+    let mut seen = BTreeSet::new();
+    for (name, _) in &entries {
+        files::plain(name)?;
+        if !seen.insert(name.to_lowercase()) {
+            return Err(format!("two entries of the package would be resources/{name} (in any case)"));
+        }
     }
-    std::fs::write(path, uuv_fmi::zip::write(&files)).map_err(|e| format!("{}: {e}", path.display()))
+    let mut zip = vec![("SystemStructure.ssd".to_string(), system_structure(w)?.into_bytes())];
+    zip.extend(entries.into_iter().map(|(name, bytes)| (format!("resources/{name}"), bytes)));
+    Ok(uuv_fmi::zip::write(&zip))
+}
+
+/// The bytes of `w`'s three FMUs, in its units' order.
+pub fn read_fmus(w: &Wiring) -> Result<Vec<Vec<u8>>, String> {
+    w.units.iter().map(|u| std::fs::read(&u.path).map_err(|e| format!("{}: {e}", u.path.display()))).collect()
 }
 
 /// Writes `<out>/UuvTracking.ssp` from the FMUs already in `out` and returns its path.
@@ -160,7 +174,8 @@ pub fn package(root: &Path, out: &Path) -> Result<std::path::PathBuf, String> {
     let sc = d.scenario(SCENARIO).map_err(|e| format!("ssp: {e}"))?;
     let w = Wiring::new(&d, sc, out, None).map_err(|e| format!("ssp: {e}"))?;
     let path = out.join(format!("{SYSTEM}.ssp"));
-    write_package(&w, &path).map_err(|e| format!("ssp: {e}"))?;
+    let zip = read_fmus(&w).and_then(|fmus| archive(&w, &fmus)).map_err(|e| format!("ssp: {e}"))?;
+    files::write(&path, &zip)?;
     Ok(path)
 }
 

@@ -9,14 +9,16 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use fmu_build::Fmu;
+use fmu_build::{Fmu, FMUS};
 use uuv_fmi::fmu::structure::number;
 use uuv_fmi::fmu::{Causality, VarType};
 use uuv_fmi::importer::ModelDescription;
 use uuv_fmi::system::{Declaration, Loop, Role, Scenario, ROLES};
 
+use crate::files;
+
 /// One variable of a unit, under the FMU's own name.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Port {
     pub name: String,
     pub ty: VarType,
@@ -30,24 +32,33 @@ pub struct Unit {
     pub name: String,
     /// Where the FMU is.
     pub path: PathBuf,
+    /// Its file name in the packages: a plain name ending in `.fmu` ([`files::fmu_file_name`]).
+    pub file: String,
     /// Its variables in their order.
     pub ports: Vec<Port>,
+    /// The FMU of this project it is, by model name and variables (a foreign FMU may be one:
+    /// `--plant dist/UuvPlant.fmu`): its OSP model description is this project's.
+    pub fmu: Option<&'static Fmu>,
     /// (the loop's name, the FMU's own) where they differ.
     names: Vec<(String, String)>,
 }
 
+fn ports(fmu: &Fmu) -> Vec<Port> {
+    (fmu.variables)().iter().map(|v| Port { name: v.name.to_string(), ty: v.ty, causality: v.causality }).collect()
+}
+
 impl Unit {
     /// One of this project's FMUs, `dist/<name>.fmu`.
-    pub fn ours(fmu: &Fmu, dist: &Path) -> Unit {
-        let ports = (fmu.variables)()
-            .iter()
-            .map(|v| Port { name: v.name.to_string(), ty: v.ty, causality: v.causality })
-            .collect();
-        Unit { name: fmu.name.to_string(), path: dist.join(format!("{}.fmu", fmu.name)), ports, names: Vec::new() }
+    pub fn ours(fmu: &'static Fmu, dist: &Path) -> Unit {
+        let file = format!("{}.fmu", fmu.name);
+        Unit { name: fmu.name.to_string(), path: dist.join(&file), file, ports: ports(fmu), fmu: Some(fmu), names: Vec::new() }
     }
 
-    /// A foreign FMU at `path`; `names` maps the loop's names to its own.
+    /// A foreign FMU at `path`; `names` maps the loop's names to its own. Its file name must be
+    /// a plain one, as the packages hold it.
     pub fn foreign(path: &Path, names: Vec<(String, String)>) -> Result<Unit, String> {
+        let file = path.file_name().and_then(|f| f.to_str()).ok_or_else(|| format!("{}: not the path of a file with a UTF-8 name", path.display()))?;
+        files::fmu_file_name(file).map_err(|e| format!("{}: {e}; rename the file", path.display()))?;
         let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let entries = uuv_fmi::zip::central_directory(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
         let entry = entries
@@ -58,18 +69,14 @@ impl Unit {
         let xml = std::str::from_utf8(&xml).map_err(|_| format!("{}: modelDescription.xml is not UTF-8", path.display()))?;
         let md = ModelDescription::parse(xml).map_err(|e| format!("{}: {e}", path.display()))?;
         let ports = md.variables.iter().map(|v| Port { name: v.name.clone(), ty: v.ty, causality: v.causality }).collect();
-        let unit = Unit { name: md.model_name, path: path.to_path_buf(), ports, names };
+        let fmu = FMUS.iter().find(|f| f.name == md.model_name && ports == self::ports(f));
+        let unit = Unit { name: md.model_name, path: path.to_path_buf(), file: file.to_string(), ports, fmu, names };
         for (ours, theirs) in &unit.names {
             if unit.port(theirs).is_none() {
                 return Err(format!("{} has no variable {theirs:?} (--connect {theirs}={ours})", unit.name));
             }
         }
         Ok(unit)
-    }
-
-    /// The FMU's file name.
-    pub fn file_name(&self) -> String {
-        self.path.file_name().map_or_else(|| format!("{}.fmu", self.name), |f| f.to_string_lossy().into_owned())
     }
 
     /// The FMU's own name of the loop's variable `ours`.
@@ -151,6 +158,19 @@ impl<'a> Wiring<'a> {
         let names: BTreeSet<&str> = units.iter().map(|u| u.name.as_str()).collect();
         if names.len() != 3 {
             return Err(format!("the three units need distinct model names, not {:?}", units.iter().map(|u| &u.name).collect::<Vec<_>>()));
+        }
+        // The plant may have the file name of the FMU it replaces, not another of this project's:
+        // the package would hold two FMUs of one name (one for Windows when they differ in case).
+        let plant = &units[Self::index(Role::Plant)];
+        let replaced = lp.unit(Role::Plant);
+        if let Some(taken) = FMUS.iter().find(|f| f.name != replaced && format!("{}.fmu", f.name).eq_ignore_ascii_case(&plant.file)) {
+            return Err(format!(
+                "{}: the file name {:?} is that of this project's {} (in any case: Windows makes one name of them), which the packages \
+would then hold beside or in place of it; rename the file",
+                plant.path.display(),
+                plant.file,
+                taken.name
+            ));
         }
         let w = Wiring { lp, sc, units, d };
         w.wires()?;
