@@ -23,9 +23,7 @@ pub fn stale_descriptions(root: &Path) -> Vec<String> {
 pub fn write_descriptions(root: &Path) -> Result<(), String> {
     for fmu in FMUS {
         let path = description_path(root, fmu);
-        let dir = path.parent().expect("a file in modelDescription/fmi3");
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        std::fs::write(&path, (fmu.model_description3)()).map_err(|e| format!("{}: {e}", path.display()))?;
+        crate::files::write(&path, (fmu.model_description3)().as_bytes())?;
     }
     Ok(())
 }
@@ -45,10 +43,8 @@ pub fn package(out: &Path, fmu: &Fmu, binaries: &[(&str, Vec<u8>)]) -> Result<Pa
         files.push((format!("binaries/{platform}/{}.{ext}", fmu.name), bytes.clone()));
     }
     files.push(("documentation/index.html".to_string(), fmu.documentation().into_bytes()));
-    let dir = out.join("fmi3");
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let path = dir.join(format!("{}.fmu", fmu.name));
-    std::fs::write(&path, uuv_fmi::zip::write(&files)).map_err(|e| format!("{}: {e}", path.display()))?;
+    let path = out.join("fmi3").join(format!("{}.fmu", fmu.name));
+    crate::files::write(&path, &uuv_fmi::zip::write(&files))?;
     Ok(path)
 }
 

@@ -51,11 +51,9 @@ fn check_descriptions(root: &Path) -> Result<(), String> {
 }
 
 fn write_descriptions(root: &Path) -> Result<(), String> {
-    let dir = root.join("modelDescription");
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     for fmu in FMUS {
-        let path = dir.join(format!("{}.xml", fmu.name));
-        std::fs::write(&path, (fmu.model_description)()).map_err(|e| format!("{}: {e}", path.display()))?;
+        let path = root.join("modelDescription").join(format!("{}.xml", fmu.name));
+        files::write(&path, (fmu.model_description)().as_bytes())?;
     }
     fmi3::write_descriptions(root)
 }
@@ -94,9 +92,8 @@ fn package(out: &Path, release: &Path, dll: &Path, fmu: &Fmu) -> Result<PathBuf,
         (format!("binaries/win64/{}.dll", fmu.name), dll),
         ("documentation/index.html".to_string(), fmu.documentation().into_bytes()),
     ];
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let path = out.join(format!("{}.fmu", fmu.name));
-    std::fs::write(&path, uuv_fmi::zip::write(&files)).map_err(|e| format!("{}: {e}", path.display()))?;
+    files::write(&path, &uuv_fmi::zip::write(&files))?;
     Ok(path)
 }
 
