@@ -1,16 +1,32 @@
 //! ZIP archives: all an FMU or SSP archive needs, readable by every unzip and FMI importer.
 //! Written here to keep the dependency list short. `fmu-build` writes its archives with
-//! [`write`] (stored entries, no compression); the importer reads them back with
-//! [`central_directory`] and [`entry_data`], which also read the deflated entries other
-//! exporters write (a hull FMU of one's own, docs/using-your-own-hull.md) and refuse the rest
-//! (other methods, encryption, ZIP64).
+//! [`write`] (stored entries, no compression); the importer reads them back through
+//! [`Archive`], which also reads the deflated entries other exporters write (a hull FMU of
+//! one's own, docs/using-your-own-hull.md) and refuses the rest (other methods, encryption,
+//! ZIP64).
+//!
+//! Every archive it reads is taken as hostile (docs/fmi-layer.md, "The importer's archive
+//! reader"): [`Archive::parse`] checks the whole central directory and every local header
+//! before a byte is inflated, and refuses
+//! - an entry that would inflate to more than [`MAX_ENTRY_SIZE`], or entries that would
+//!   together inflate to more than [`MAX_TOTAL_SIZE`] (by their declared sizes; inflation then
+//!   stops at the first byte beyond the declared size, so it never exceeds the bounds either);
+//! - a local header that disagrees with the central directory (name, method, CRC, sizes; with
+//!   a data descriptor, the descriptor);
+//! - entries that overlap (one deflated stream under many names: the classic zip bomb), and an
+//!   end record whose entry count and directory size disagree;
+//! - two names a case-insensitive file system would take for one path ([`same_path`]);
+//! - a name that is not a relative path inside the archive (absolute, with `..` or a
+//!   backslash, empty, with a NUL).
 
 use std::borrow::Cow;
-use std::io::Read;
+use std::collections::HashMap;
+use std::io::{Read, Write};
 
 const EOCD_SIGNATURE: u32 = 0x0605_4b50;
 const CENTRAL_SIGNATURE: u32 = 0x0201_4b50;
 const LOCAL_SIGNATURE: u32 = 0x0403_4b50;
+const DESCRIPTOR_SIGNATURE: u32 = 0x0807_4b50;
 
 /// The reflected polynomial of CRC-32 (IEEE 802.3, the ZIP one).
 const CRC32_POLY: u32 = 0xEDB8_8320;
@@ -47,9 +63,14 @@ const CRC32_TABLES: [[u32; 256]; 8] = {
 /// CRC-32 (IEEE 802.3, the ZIP one), eight bytes at a time: the importer checks every entry it
 /// extracts, megabytes per FMU.
 pub fn crc32(data: &[u8]) -> u32 {
+    crc32_update(0xFFFF_FFFF, data) ^ 0xFFFF_FFFF
+}
+
+/// The CRC register after `data`, from `crc` (0xFFFF_FFFF at the start; the CRC is the
+/// register's complement at the end): an entry's CRC over the chunks it inflates to.
+fn crc32_update(mut crc: u32, data: &[u8]) -> u32 {
     let t = &CRC32_TABLES;
     let byte = |x: u32, shift: u32| ((x >> shift) & 0xFF) as usize;
-    let mut crc = 0xFFFF_FFFFu32;
     let mut blocks = data.chunks_exact(8);
     for b in &mut blocks {
         let lo = crc ^ u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
@@ -60,60 +81,159 @@ pub fn crc32(data: &[u8]) -> u32 {
     for &b in blocks.remainder() {
         crc = t[0][byte(crc ^ b as u32, 0)] ^ (crc >> 8);
     }
-    crc ^ 0xFFFF_FFFF
+    crc
+}
+
+/// The CRC register after `n` zero bytes from `crc`, in a few steps for any `n` (zlib's
+/// crc32_combine): a zero byte maps the register linearly, so that map, a 32 x 32 bit matrix,
+/// is squared up to the bits of `n`.
+fn crc32_zeros(mut crc: u32, mut n: u64) -> u32 {
+    // Column i: the image of the register's bit i.
+    fn times(m: &[u32; 32], v: u32) -> u32 {
+        (0..32).filter(|i| v >> i & 1 == 1).fold(0, |r, i| r ^ m[i])
+    }
+    let mut op: [u32; 32] = std::array::from_fn(|i| crc32_update(1 << i, &[0]));
+    while n > 0 {
+        if n & 1 == 1 {
+            crc = times(&op, crc);
+        }
+        op = std::array::from_fn(|i| times(&op, op[i]));
+        n >>= 1;
+    }
+    crc
 }
 
 // ---------------------------------------------------------------------------------------------
 // Writing
 
-/// Writes `files` (path inside the archive, content) as a ZIP archive.
+/// What the headers of an entry say of it, local and central alike. [`write`] gives each entry
+/// the headers of its data; tests give them others ([`assemble`], [`finish`]), to build the
+/// archives the reader must refuse.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Header {
+    pub name: String,
+    /// General purpose flags: bit 0 encrypted, bit 3 sizes and CRC in a data descriptor.
+    pub flags: u16,
+    /// 0 stored, 8 deflated.
+    pub method: u16,
+    pub crc32: u32,
+    pub compressed_size: u32,
+    pub size: u32,
+}
+
+impl Header {
+    /// The headers of `data` stored under `name`.
+    pub fn stored(name: &str, data: &[u8]) -> Header {
+        let size = data.len() as u32;
+        Header { name: name.into(), flags: 0, method: 0, crc32: crc32(data), compressed_size: size, size }
+    }
+
+    /// The headers of `data` deflated under `name`, and the deflated bytes.
+    pub fn deflated(name: &str, data: &[u8]) -> (Header, Vec<u8>) {
+        let mut enc = flate2::write::DeflateEncoder::new(Vec::new(), flate2::Compression::default());
+        enc.write_all(data).and_then(|()| enc.flush()).expect("writing to a Vec does not fail");
+        let packed = enc.finish().expect("writing to a Vec does not fail");
+        let h = Header { method: 8, compressed_size: packed.len() as u32, size: data.len() as u32, ..Header::stored(name, data) };
+        (h, packed)
+    }
+
+    /// The headers of `n` zero bytes deflated under `name`, and the deflated bytes: about a
+    /// thousand to one, the ratio of a zip bomb. Quick for any `n`: a mebibyte is deflated once,
+    /// ended by a full flush (byte-aligned, referring to nothing before it), and repeated.
+    pub fn zeros(name: &str, n: u64) -> (Header, Vec<u8>) {
+        const UNIT: u64 = 1 << 20;
+        let zero = vec![0u8; UNIT as usize];
+        let deflate = |len: u64, flush: flate2::FlushCompress| {
+            let mut c = flate2::Compress::new(flate2::Compression::best(), false);
+            let mut out = Vec::with_capacity(4096);
+            let input = &zero[..len as usize];
+            // Done when the input is in and the flush left room to spare.
+            loop {
+                out.reserve(4096);
+                let at = c.total_in() as usize;
+                c.compress_vec(&input[at..], &mut out, flush).expect("deflating to a Vec does not fail");
+                if c.total_in() == len && out.len() < out.capacity() {
+                    return out;
+                }
+            }
+        };
+        let unit = deflate(UNIT, flate2::FlushCompress::Full);
+        let mut packed = unit.repeat((n / UNIT) as usize);
+        packed.extend(deflate(n % UNIT, flate2::FlushCompress::Finish));
+        let crc = crc32_zeros(0xFFFF_FFFF, n) ^ 0xFFFF_FFFF;
+        let h = Header { name: name.into(), flags: 0, method: 8, crc32: crc, compressed_size: packed.len() as u32, size: n as u32 };
+        (h, packed)
+    }
+
+    /// The local header (its data follows it).
+    pub fn local(&self) -> Vec<u8> {
+        self.bytes(None)
+    }
+
+    /// The local header, or with `central_offset` the central one of an entry whose local
+    /// header is at that offset.
+    fn bytes(&self, central_offset: Option<u32>) -> Vec<u8> {
+        // 1980-01-01 00:00: a fixed date keeps the archive reproducible.
+        let (time, date) = (0u16, (0u16 << 9) | (1 << 5) | 1);
+        let mut h = Vec::new();
+        h.extend_from_slice(&if central_offset.is_some() { CENTRAL_SIGNATURE } else { LOCAL_SIGNATURE }.to_le_bytes());
+        if central_offset.is_some() {
+            h.extend_from_slice(&20u16.to_le_bytes()); // version made by
+        }
+        h.extend_from_slice(&20u16.to_le_bytes()); // version needed
+        h.extend_from_slice(&self.flags.to_le_bytes());
+        h.extend_from_slice(&self.method.to_le_bytes());
+        h.extend_from_slice(&time.to_le_bytes());
+        h.extend_from_slice(&date.to_le_bytes());
+        h.extend_from_slice(&self.crc32.to_le_bytes());
+        h.extend_from_slice(&self.compressed_size.to_le_bytes());
+        h.extend_from_slice(&self.size.to_le_bytes());
+        h.extend_from_slice(&(self.name.len() as u16).to_le_bytes());
+        h.extend_from_slice(&0u16.to_le_bytes()); // extra length
+        if let Some(offset) = central_offset {
+            h.extend_from_slice(&0u16.to_le_bytes()); // comment length
+            h.extend_from_slice(&0u16.to_le_bytes()); // disk
+            h.extend_from_slice(&0u16.to_le_bytes()); // internal attributes
+            h.extend_from_slice(&((0o100644u32) << 16).to_le_bytes()); // external: rw-r--r--
+            h.extend_from_slice(&offset.to_le_bytes());
+        }
+        h.extend_from_slice(self.name.as_bytes());
+        h
+    }
+}
+
+/// Writes `files` (path inside the archive, content) as a ZIP archive of stored entries.
 pub fn write(files: &[(String, Vec<u8>)]) -> Vec<u8> {
+    let entries: Vec<(Header, &[u8])> = files.iter().map(|(name, data)| (Header::stored(name, data), &data[..])).collect();
+    assemble(&entries)
+}
+
+/// An archive of `entries`, each its headers (as given) and its data (as it is in the archive),
+/// one after the other.
+pub fn assemble(entries: &[(Header, &[u8])]) -> Vec<u8> {
     let mut out = Vec::new();
     let mut central = Vec::new();
-    // 1980-01-01 00:00: a fixed date keeps the archive reproducible.
-    let (time, date) = (0u16, (0u16 << 9) | (1 << 5) | 1);
-    for (name, data) in files {
-        let offset = out.len() as u32;
-        let crc = crc32(data);
-        let size = data.len() as u32;
-        let header = |sig: u32, central: bool| {
-            let mut h = Vec::new();
-            h.extend_from_slice(&sig.to_le_bytes());
-            if central {
-                h.extend_from_slice(&20u16.to_le_bytes()); // version made by
-            }
-            h.extend_from_slice(&20u16.to_le_bytes()); // version needed
-            h.extend_from_slice(&0u16.to_le_bytes()); // flags
-            h.extend_from_slice(&0u16.to_le_bytes()); // method: stored
-            h.extend_from_slice(&time.to_le_bytes());
-            h.extend_from_slice(&date.to_le_bytes());
-            h.extend_from_slice(&crc.to_le_bytes());
-            h.extend_from_slice(&size.to_le_bytes());
-            h.extend_from_slice(&size.to_le_bytes());
-            h.extend_from_slice(&(name.len() as u16).to_le_bytes());
-            h.extend_from_slice(&0u16.to_le_bytes()); // extra length
-            if central {
-                h.extend_from_slice(&0u16.to_le_bytes()); // comment length
-                h.extend_from_slice(&0u16.to_le_bytes()); // disk
-                h.extend_from_slice(&0u16.to_le_bytes()); // internal attributes
-                h.extend_from_slice(&((0o100644u32) << 16).to_le_bytes()); // external: rw-r--r--
-                h.extend_from_slice(&offset.to_le_bytes());
-            }
-            h.extend_from_slice(name.as_bytes());
-            h
-        };
-        out.extend(header(LOCAL_SIGNATURE, false));
+    for (h, data) in entries {
+        central.push((h.clone(), out.len() as u32));
+        out.extend(h.local());
         out.extend_from_slice(data);
-        central.extend(header(CENTRAL_SIGNATURE, true));
     }
+    finish(out, &central)
+}
+
+/// `body` (the local headers and their data) followed by the central directory of `central`
+/// (each entry's headers and the offset of its local header) and the end record.
+pub fn finish(mut out: Vec<u8>, central: &[(Header, u32)]) -> Vec<u8> {
     let central_offset = out.len() as u32;
-    let central_size = central.len() as u32;
-    out.extend(central);
+    for (h, offset) in central {
+        out.extend(h.bytes(Some(*offset)));
+    }
+    let central_size = out.len() as u32 - central_offset;
     out.extend_from_slice(&EOCD_SIGNATURE.to_le_bytes());
     out.extend_from_slice(&0u16.to_le_bytes());
     out.extend_from_slice(&0u16.to_le_bytes());
-    out.extend_from_slice(&(files.len() as u16).to_le_bytes());
-    out.extend_from_slice(&(files.len() as u16).to_le_bytes());
+    out.extend_from_slice(&(central.len() as u16).to_le_bytes());
+    out.extend_from_slice(&(central.len() as u16).to_le_bytes());
     out.extend_from_slice(&central_size.to_le_bytes());
     out.extend_from_slice(&central_offset.to_le_bytes());
     out.extend_from_slice(&0u16.to_le_bytes());
@@ -123,246 +243,384 @@ pub fn write(files: &[(String, Vec<u8>)]) -> Vec<u8> {
 // ---------------------------------------------------------------------------------------------
 // Reading
 
-/// One entry of the central directory.
+/// The most one entry may inflate to: 128 MiB. This project's largest entry, a Linux binary,
+/// is 0.63 MB; a third-party FMU's binaries are tens of MB, one entry each. An entry whose
+/// headers declare more is refused before anything is inflated.
+pub const MAX_ENTRY_SIZE: u64 = 128 << 20;
+
+/// The most all the entries of an archive may inflate to together: 512 MiB (an FMU of this
+/// project: 1.3 MB at most; a third-party one with binaries for several platforms: tens of MB
+/// to a few hundred). Also the largest archive file the importer reads: its entries could not
+/// be within the bound otherwise (to the few bytes of headers).
+pub const MAX_TOTAL_SIZE: u64 = 512 << 20;
+
+/// One entry of a checked archive ([`Archive::entries`]).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Entry {
     /// The path inside the archive, as written (a directory's ends with `/`).
     pub name: String,
+    /// The same as a relative path ([`clean_path`]): where an extraction puts it.
+    pub path: String,
     method: u16,
-    flags: u16,
     crc32: u32,
     compressed_size: u32,
     size: u32,
-    local_header_offset: u32,
+    /// Where its data starts, after the local header.
+    data_start: usize,
+}
+
+impl Entry {
+    /// What it inflates to, in bytes (its headers say so, and [`Archive::copy_to`] holds it to it).
+    pub fn size(&self) -> u64 {
+        self.size as u64
+    }
+
+    pub fn is_dir(&self) -> bool {
+        self.name.ends_with('/')
+    }
+}
+
+/// Why copying an entry failed.
+#[derive(Debug)]
+pub enum CopyError {
+    /// The entry is not what its headers say (a message naming it).
+    Archive(String),
+    /// The writer failed.
+    Write(std::io::Error),
+}
+
+/// A ZIP archive whose central directory and local headers have been checked ([`Archive::parse`]).
+pub struct Archive<'a> {
+    zip: &'a [u8],
+    entries: Vec<Entry>,
 }
 
 fn u16_at(b: &[u8], at: usize) -> Result<u16, String> {
-    b.get(at..at + 2).map(|s| u16::from_le_bytes([s[0], s[1]])).ok_or_else(|| format!("truncated at byte {at}"))
+    b.get(at..at.saturating_add(2)).map(|s| u16::from_le_bytes([s[0], s[1]])).ok_or_else(|| format!("truncated at byte {at}"))
 }
 
 fn u32_at(b: &[u8], at: usize) -> Result<u32, String> {
-    b.get(at..at + 4).map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]])).ok_or_else(|| format!("truncated at byte {at}"))
+    b.get(at..at.saturating_add(4)).map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]])).ok_or_else(|| format!("truncated at byte {at}"))
 }
 
-/// The central directory, found through the end-of-central-directory record.
-pub fn central_directory(zip: &[u8]) -> Result<Vec<Entry>, String> {
-    const EOCD_LEN: usize = 22;
-    if zip.len() < EOCD_LEN {
-        return Err(format!("{} bytes: too short for a ZIP archive", zip.len()));
+/// Refuses a name that is not a relative path inside the archive: empty, absolute, with a `..`
+/// component, a backslash (a separator to Windows tools, not to ZIP) or a NUL.
+fn relative_path(name: &str) -> Result<(), String> {
+    if name.is_empty() || name.starts_with('/') || name.contains(['\\', '\0']) || name.split('/').any(|c| c == "..") {
+        return Err(format!("entry {name:?}: not a relative path inside the archive"));
     }
-    // The record is the last 22 bytes plus a comment of up to 65535 bytes.
-    let lowest = zip.len().saturating_sub(EOCD_LEN + 0xFFFF);
-    let eocd = (lowest..=zip.len() - EOCD_LEN)
-        .rev()
-        .find(|&at| u32_at(zip, at) == Ok(EOCD_SIGNATURE))
-        .ok_or("no end-of-central-directory record: not a ZIP archive")?;
-    let count = u16_at(zip, eocd + 10)?;
-    let offset = u32_at(zip, eocd + 16)?;
-    if count == 0xFFFF || offset == 0xFFFF_FFFF {
-        return Err("a ZIP64 archive; this loader reads plain ZIP archives, as fmu-build writes them".into());
-    }
-    let mut at = offset as usize;
-    let mut entries = Vec::with_capacity(count as usize);
-    for i in 0..count {
-        if u32_at(zip, at)? != CENTRAL_SIGNATURE {
-            return Err(format!("central directory entry {i} at byte {at}: bad signature"));
+    Ok(())
+}
+
+/// The path an extraction makes of `name`: its components without empty and `.` ones.
+pub fn clean_path(name: &str) -> String {
+    name.split('/').filter(|c| !c.is_empty() && *c != ".").collect::<Vec<_>>().join("/")
+}
+
+/// The path a case-insensitive file system (Windows', macOS's by default) makes of `name`: its
+/// [`clean_path`] in lower case. Two entries of the same path are one file to a tool that
+/// extracts there, the first or the last of them depending on the tool; [`Archive::parse`]
+/// refuses them, as it refuses a file that another entry takes for a folder.
+pub fn same_path(name: &str) -> String {
+    clean_path(name).to_lowercase()
+}
+
+/// An entry as the central directory has it, and its bytes in the archive (local header, data,
+/// data descriptor).
+struct Located {
+    entry: Entry,
+    span: std::ops::Range<usize>,
+    central: Header,
+    local: Header,
+    /// The data descriptor's CRC and sizes, if the entry has one.
+    descriptor: Option<(u32, u32, u32)>,
+}
+
+impl<'a> Archive<'a> {
+    /// Reads and checks the central directory and every local header (see the module's
+    /// documentation); inflates nothing. An error names the entry and, for a bound, the bound.
+    pub fn parse(zip: &'a [u8]) -> Result<Archive<'a>, String> {
+        const EOCD_LEN: usize = 22;
+        if zip.len() < EOCD_LEN {
+            return Err(format!("{} bytes: too short for a ZIP archive", zip.len()));
         }
-        let name_len = u16_at(zip, at + 28)? as usize;
-        let extra_len = u16_at(zip, at + 30)? as usize;
-        let comment_len = u16_at(zip, at + 32)? as usize;
-        let name = zip.get(at + 46..at + 46 + name_len).ok_or_else(|| format!("central directory entry {i}: truncated name"))?;
-        let name = String::from_utf8(name.to_vec()).map_err(|_| format!("central directory entry {i}: the name is not UTF-8"))?;
-        entries.push(Entry {
-            name,
-            flags: u16_at(zip, at + 8)?,
-            method: u16_at(zip, at + 10)?,
-            crc32: u32_at(zip, at + 16)?,
-            compressed_size: u32_at(zip, at + 20)?,
-            size: u32_at(zip, at + 24)?,
-            local_header_offset: u32_at(zip, at + 42)?,
-        });
-        at += 46 + name_len + extra_len + comment_len;
+        // The record is the last 22 bytes plus a comment of up to 65535 bytes, which must end
+        // the file.
+        let lowest = zip.len().saturating_sub(EOCD_LEN + 0xFFFF);
+        let eocd = (lowest..=zip.len() - EOCD_LEN)
+            .rev()
+            .find(|&at| u32_at(zip, at) == Ok(EOCD_SIGNATURE) && u16_at(zip, at + 20).is_ok_and(|c| at + EOCD_LEN + c as usize == zip.len()))
+            .ok_or("no end-of-central-directory record: not a ZIP archive")?;
+        let (disk, central_disk) = (u16_at(zip, eocd + 4)?, u16_at(zip, eocd + 6)?);
+        let (on_disk, count) = (u16_at(zip, eocd + 8)?, u16_at(zip, eocd + 10)?);
+        let offset = u32_at(zip, eocd + 16)?;
+        if count == 0xFFFF || offset == 0xFFFF_FFFF {
+            return Err("a ZIP64 archive; this loader reads plain ZIP archives, as fmu-build writes them".into());
+        }
+        if disk != 0 || central_disk != 0 || on_disk != count {
+            return Err("an archive split over several disks".into());
+        }
+        let central_start = offset as usize;
+        let mut at = central_start;
+        let mut located = Vec::with_capacity(count as usize);
+        for i in 0..count {
+            if u32_at(zip, at)? != CENTRAL_SIGNATURE {
+                return Err(format!("central directory entry {i} at byte {at}: bad signature"));
+            }
+            let name_len = u16_at(zip, at + 28)? as usize;
+            let extra_len = u16_at(zip, at + 30)? as usize;
+            let comment_len = u16_at(zip, at + 32)? as usize;
+            let name = zip.get(at + 46..at + 46 + name_len).ok_or_else(|| format!("central directory entry {i}: truncated name"))?;
+            let name = String::from_utf8(name.to_vec()).map_err(|_| format!("central directory entry {i}: the name is not UTF-8"))?;
+            let header = Header {
+                name,
+                flags: u16_at(zip, at + 8)?,
+                method: u16_at(zip, at + 10)?,
+                crc32: u32_at(zip, at + 16)?,
+                compressed_size: u32_at(zip, at + 20)?,
+                size: u32_at(zip, at + 24)?,
+            };
+            located.push(locate(zip, header, u32_at(zip, at + 42)? as usize)?);
+            at += 46 + name_len + extra_len + comment_len;
+        }
+        // Readers that walk the directory by its size and readers that count its entries must
+        // see the same entries.
+        let central_size = u32_at(zip, eocd + 12)? as usize;
+        if at - central_start != central_size {
+            return Err(format!(
+                "the end record gives the central directory {central_size} bytes, its {count} entries take {}",
+                at - central_start
+            ));
+        }
+        if at > eocd {
+            return Err("the central directory runs into its end record".into());
+        }
+        check_layout(&located, central_start)?;
+        located.iter().try_for_each(agree)?;
+        check_names(&located)?;
+        let mut total = 0u64;
+        for l in &located {
+            total += l.entry.size();
+            if total > MAX_TOTAL_SIZE {
+                return Err(format!(
+                    "entry {}: the entries up to it inflate to {total} bytes, above the bound of {MAX_TOTAL_SIZE} bytes per archive (zip::MAX_TOTAL_SIZE)",
+                    l.entry.name
+                ));
+            }
+        }
+        Ok(Archive { zip, entries: located.into_iter().map(|l| l.entry).collect() })
     }
-    Ok(entries)
-}
 
-/// The content of an entry, stored or deflated, its CRC checked.
-pub fn entry_data<'a>(zip: &'a [u8], e: &Entry) -> Result<Cow<'a, [u8]>, String> {
-    if e.method != 0 && e.method != 8 {
-        return Err(format!("entry {} uses compression method {}; this loader reads stored and deflated entries", e.name, e.method));
+    /// The entries, in the central directory's order.
+    pub fn entries(&self) -> &[Entry] {
+        &self.entries
     }
-    if e.flags & 1 != 0 {
-        return Err(format!("entry {} is encrypted", e.name));
+
+    /// The entry of that path ([`clean_path`]: `./a//b` is `a/b`; the case counts).
+    pub fn find(&self, path: &str) -> Option<&Entry> {
+        let path = clean_path(path);
+        self.entries.iter().find(|e| e.path == path)
     }
-    if e.method == 0 && e.compressed_size != e.size {
-        return Err(format!("entry {} is stored but its sizes differ ({} and {})", e.name, e.compressed_size, e.size));
-    }
-    let at = e.local_header_offset as usize;
-    if u32_at(zip, at)? != LOCAL_SIGNATURE {
-        return Err(format!("entry {}: no local header at byte {at}", e.name));
-    }
-    let start = at + 30 + u16_at(zip, at + 26)? as usize + u16_at(zip, at + 28)? as usize;
-    let raw = zip
-        .get(start..start.saturating_add(e.compressed_size as usize))
-        .ok_or_else(|| format!("entry {}: the archive ends inside its data", e.name))?;
-    let data = if e.method == 0 {
-        Cow::Borrowed(raw)
-    } else {
-        // The size from the central directory bounds what the stream may expand to.
+
+    /// The content of an entry, its size and CRC checked.
+    pub fn read(&self, e: &Entry) -> Result<Cow<'a, [u8]>, String> {
+        let raw = self.raw(e)?;
+        if e.method == 0 {
+            self.check(e, raw.len() as u64, crc32(raw))?;
+            return Ok(Cow::Borrowed(raw));
+        }
         let mut out = Vec::with_capacity(e.size as usize);
-        flate2::read::DeflateDecoder::new(raw)
-            .take(e.size as u64 + 1)
-            .read_to_end(&mut out)
-            .map_err(|err| format!("entry {}: not a valid deflate stream ({err})", e.name))?;
-        if out.len() != e.size as usize {
-            return Err(format!("entry {}: inflates to {} bytes, the archive says {}", e.name, out.len(), e.size));
-        }
-        Cow::Owned(out)
-    };
-    let crc = crc32(&data);
-    if crc != e.crc32 {
-        return Err(format!("entry {}: CRC mismatch (the archive says {:08x}, the data has {crc:08x})", e.name, e.crc32));
+        self.copy_to(e, &mut out).map_err(|err| match err {
+            CopyError::Archive(m) => m,
+            CopyError::Write(w) => format!("entry {}: {w}", e.name),
+        })?;
+        Ok(Cow::Owned(out))
     }
-    Ok(data)
+
+    /// Writes the content of an entry to `out` as it inflates, in chunks. Inflation stops at the
+    /// first byte beyond the size the headers declare; the size and the CRC are checked at the
+    /// end (a caller that keeps what it wrote should wait for `Ok`).
+    pub fn copy_to<W: Write>(&self, e: &Entry, out: &mut W) -> Result<(), CopyError> {
+        let raw = self.raw(e).map_err(CopyError::Archive)?;
+        let (mut n, mut crc) = (0u64, 0xFFFF_FFFFu32);
+        if e.method == 0 {
+            (n, crc) = (raw.len() as u64, crc32_update(crc, raw));
+            out.write_all(raw).map_err(CopyError::Write)?;
+        } else {
+            let mut inflater = flate2::read::DeflateDecoder::new(raw);
+            let mut buf = vec![0u8; 64 << 10];
+            loop {
+                // One byte more than the rest of the declared size at most: enough to tell a
+                // stream that goes on.
+                let want = (e.size() - n + 1).min(buf.len() as u64) as usize;
+                let k = inflater
+                    .read(&mut buf[..want])
+                    .map_err(|err| CopyError::Archive(format!("entry {}: not a valid deflate stream ({err})", e.name)))?;
+                if k == 0 {
+                    break;
+                }
+                n += k as u64;
+                if n > e.size() {
+                    return Err(CopyError::Archive(format!(
+                        "entry {}: inflates to more than the {} bytes its headers declare (stopped there)",
+                        e.name, e.size
+                    )));
+                }
+                crc = crc32_update(crc, &buf[..k]);
+                out.write_all(&buf[..k]).map_err(CopyError::Write)?;
+            }
+            if inflater.total_in() != raw.len() as u64 {
+                return Err(CopyError::Archive(format!(
+                    "entry {}: its deflate stream ends after {} of the {} bytes its headers declare",
+                    e.name,
+                    inflater.total_in(),
+                    raw.len()
+                )));
+            }
+        }
+        self.check(e, n, crc ^ 0xFFFF_FFFF).map_err(CopyError::Archive)
+    }
+
+    /// The entry's data as it is in the archive (stored or deflated).
+    fn raw(&self, e: &Entry) -> Result<&'a [u8], String> {
+        if e.method != 0 && e.method != 8 {
+            return Err(format!("entry {} uses compression method {}; this loader reads stored and deflated entries", e.name, e.method));
+        }
+        self.zip
+            .get(e.data_start..e.data_start.saturating_add(e.compressed_size as usize))
+            .ok_or_else(|| format!("entry {}: the archive ends inside its data", e.name))
+    }
+
+    fn check(&self, e: &Entry, size: u64, crc: u32) -> Result<(), String> {
+        if size != e.size() {
+            return Err(format!("entry {}: inflates to {size} bytes, its headers declare {}", e.name, e.size));
+        }
+        if crc != e.crc32 {
+            return Err(format!("entry {}: CRC mismatch (the archive says {:08x}, the data has {crc:08x})", e.name, e.crc32));
+        }
+        Ok(())
+    }
+}
+
+/// Checks an entry of the central directory against the bounds, reads its local header (and
+/// data descriptor) and finds its bytes; [`agree`] compares them.
+fn locate(zip: &[u8], c: Header, local: usize) -> Result<Located, String> {
+    let name = &c.name;
+    if c.method != 0 && c.method != 8 {
+        return Err(format!("entry {name} uses compression method {}; this loader reads stored and deflated entries", c.method));
+    }
+    if c.flags & 1 != 0 {
+        return Err(format!("entry {name} is encrypted"));
+    }
+    if c.method == 0 && c.compressed_size != c.size {
+        return Err(format!("entry {name} is stored but its sizes differ ({} and {})", c.compressed_size, c.size));
+    }
+    if c.size as u64 > MAX_ENTRY_SIZE {
+        return Err(format!("entry {name}: inflates to {} bytes, above the bound of {MAX_ENTRY_SIZE} bytes per entry (zip::MAX_ENTRY_SIZE)", c.size));
+    }
+    relative_path(name)?;
+    if u32_at(zip, local)? != LOCAL_SIGNATURE {
+        return Err(format!("entry {name}: no local header at byte {local}"));
+    }
+    let name_len = u16_at(zip, local + 26)? as usize;
+    let data_start = local + 30 + name_len + u16_at(zip, local + 28)? as usize;
+    let l = Header {
+        name: String::from_utf8_lossy(zip.get(local + 30..local + 30 + name_len).ok_or_else(|| format!("entry {name}: truncated local header"))?)
+            .into_owned(),
+        flags: u16_at(zip, local + 6)?,
+        method: u16_at(zip, local + 8)?,
+        crc32: u32_at(zip, local + 14)?,
+        compressed_size: u32_at(zip, local + 18)?,
+        size: u32_at(zip, local + 22)?,
+    };
+    let data_end = data_start
+        .checked_add(c.compressed_size as usize)
+        .filter(|&end| end <= zip.len())
+        .ok_or_else(|| format!("entry {name}: the archive ends inside its data"))?;
+    // With flag 3, the CRC and the sizes follow the data, after a signature or not.
+    let (descriptor, end) = if l.flags & 8 == 0 {
+        (None, data_end)
+    } else {
+        let skip = if u32_at(zip, data_end) == Ok(DESCRIPTOR_SIGNATURE) { 4 } else { 0 };
+        let at = data_end + skip;
+        let values = (u32_at(zip, at)?, u32_at(zip, at + 4)?, u32_at(zip, at + 8)?);
+        (Some(values), at + 12)
+    };
+    let entry = Entry { name: c.name.clone(), path: clean_path(&c.name), method: c.method, crc32: c.crc32, compressed_size: c.compressed_size, size: c.size, data_start };
+    Ok(Located { entry, span: local..end, central: c, local: l, descriptor })
+}
+
+/// Refuses an entry whose local header (or data descriptor) disagrees with the central
+/// directory: another name, method, CRC or size than the one the reader goes by.
+fn agree(l: &Located) -> Result<(), String> {
+    let (c, name) = (&l.central, &l.central.name);
+    let disagree = |what: String| format!("entry {name}: its local header and the central directory disagree on {what}");
+    if l.local.name != c.name {
+        return Err(disagree(format!("the name ({:?} and {:?})", l.local.name, c.name)));
+    }
+    if l.local.method != c.method || l.local.flags & 1 != 0 {
+        return Err(disagree("the method or encryption".into()));
+    }
+    let sizes = |h: &Header| (h.crc32, h.compressed_size, h.size);
+    let described = |(crc, compressed, size): (u32, u32, u32)| format!("CRC {crc:08x}, {compressed} bytes compressed, {size} inflated");
+    match l.descriptor {
+        // The local header has zeros there, or the same values.
+        Some(_) if sizes(&l.local) != (0, 0, 0) && sizes(&l.local) != sizes(c) => {
+            Err(disagree(format!("the CRC or the sizes (local: {}; central: {})", described(sizes(&l.local)), described(sizes(c)))))
+        }
+        Some(d) if d != sizes(c) => Err(format!(
+            "entry {name}: its data descriptor and the central directory disagree on the CRC or the sizes (descriptor: {}; central: {})",
+            described(d),
+            described(sizes(c))
+        )),
+        None if sizes(&l.local) != sizes(c) => {
+            Err(disagree(format!("the CRC or the sizes (local: {}; central: {})", described(sizes(&l.local)), described(sizes(c)))))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Refuses entries whose bytes overlap (the same data under two names), or run into the
+/// central directory; sorts them by position to tell.
+fn check_layout(located: &[Located], central_start: usize) -> Result<(), String> {
+    let mut by_start: Vec<&Located> = located.iter().collect();
+    by_start.sort_by_key(|l| l.span.start);
+    for pair in by_start.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        if b.span.start < a.span.end {
+            return Err(format!(
+                "entries {} (bytes {}..{}) and {} (bytes {}..{}) overlap: one entry's data under two names",
+                a.entry.name, a.span.start, a.span.end, b.entry.name, b.span.start, b.span.end
+            ));
+        }
+    }
+    match by_start.last() {
+        Some(l) if l.span.end > central_start => Err(format!("entry {}: its data runs into the central directory", l.entry.name)),
+        _ => Ok(()),
+    }
+}
+
+/// Refuses two entries of the same path ([`same_path`]), and a file that another entry takes
+/// for a folder.
+fn check_names(located: &[Located]) -> Result<(), String> {
+    let mut seen: HashMap<String, &Entry> = HashMap::with_capacity(located.len());
+    for l in located {
+        if let Some(first) = seen.insert(same_path(&l.entry.name), &l.entry) {
+            return Err(format!(
+                "entries {:?} and {:?} are the same path (compared without case, as Windows and macOS extract them): a duplicate name",
+                first.name, l.entry.name
+            ));
+        }
+    }
+    for l in located {
+        let path = same_path(&l.entry.name);
+        let folders = path.match_indices('/').map(|(i, _)| &path[..i]);
+        if let Some(file) = folders.filter_map(|f| seen.get(f)).find(|f| !f.is_dir()) {
+            return Err(format!("entry {:?} is a file, and entry {:?} is inside it", file.name, l.entry.name));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn archive(files: &[(&str, &[u8])]) -> Vec<u8> {
-        write(&files.iter().map(|(name, data)| (name.to_string(), data.to_vec())).collect::<Vec<_>>())
-    }
-
-    /// A one-entry archive of `write` with the method in both headers replaced, and the data
-    /// changed after its CRC was taken if `corrupt`.
-    fn broken(name: &str, data: &[u8], method: u16, corrupt: bool) -> Vec<u8> {
-        let mut a = archive(&[(name, data)]);
-        // One entry: the local header at 0, its data after 30 + name bytes, then the central one.
-        let (local, data_at) = (0, 30 + name.len());
-        let central = data_at + data.len();
-        a[local + 8..local + 10].copy_from_slice(&method.to_le_bytes());
-        a[central + 10..central + 12].copy_from_slice(&method.to_le_bytes());
-        if corrupt {
-            a[data_at] ^= 1;
-        }
-        a
-    }
-
-    #[test]
-    fn crc32_of_known_string() {
-        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
-    }
-
-    /// The bytewise CRC-32 this module shipped before (its table rebuilt on every call): what
-    /// the sliced version must reproduce.
-    fn crc32_bytewise(data: &[u8]) -> u32 {
-        let mut table = [0u32; 256];
-        for (i, entry) in table.iter_mut().enumerate() {
-            let mut c = i as u32;
-            for _ in 0..8 {
-                c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
-            }
-            *entry = c;
-        }
-        let mut crc = 0xFFFF_FFFFu32;
-        for &b in data {
-            crc = table[((crc ^ b as u32) & 0xFF) as usize] ^ (crc >> 8);
-        }
-        crc ^ 0xFFFF_FFFF
-    }
-
-    #[test]
-    fn crc32_eight_bytes_at_a_time_is_the_bytewise_crc() {
-        // A megabyte of xorshift noise, longer than any entry of an FMU of ours; every length
-        // up to 64 and every start within a block, so the tail and unaligned starts are covered.
-        let mut x = 0x9E37_79B9_7F4A_7C15u64;
-        let data: Vec<u8> = (0..1 << 20)
-            .map(|_| {
-                x ^= x << 13;
-                x ^= x >> 7;
-                x ^= x << 17;
-                (x >> 32) as u8
-            })
-            .collect();
-        assert_eq!(crc32(&data), crc32_bytewise(&data));
-        for start in 0..8 {
-            for len in 0..64 {
-                let s = &data[start..start + len];
-                assert_eq!(crc32(s), crc32_bytewise(s), "start {start}, length {len}");
-            }
-        }
-        assert_eq!(crc32(&[]), 0);
-    }
-
-    #[test]
-    fn reads_back_what_it_writes() {
-        let a = archive(&[("modelDescription.xml", b"<x/>"), ("binaries/linux64/M.so", b"\x7fELF..."), ("empty", b"")]);
-        let entries = central_directory(&a).expect("a valid archive");
-        assert_eq!(entries.iter().map(|e| e.name.as_str()).collect::<Vec<_>>(), ["modelDescription.xml", "binaries/linux64/M.so", "empty"]);
-        assert_eq!(entry_data(&a, &entries[0]).as_deref(), Ok(&b"<x/>"[..]));
-        assert_eq!(entry_data(&a, &entries[1]).as_deref(), Ok(&b"\x7fELF..."[..]));
-        assert_eq!(entry_data(&a, &entries[2]).as_deref(), Ok(&b""[..]));
-        assert_eq!(archive(&[("a", b"1")]), archive(&[("a", b"1")]), "no time stamp: the same files give the same archive");
-    }
-
-    /// A one-entry archive whose entry is `data` deflated (as zipfile, PythonFMU and most FMU
-    /// exporters write them): `write`'s archive of the compressed bytes, its headers patched.
-    fn deflated(name: &str, data: &[u8]) -> Vec<u8> {
-        use std::io::Write;
-        let mut enc = flate2::write::DeflateEncoder::new(Vec::new(), flate2::Compression::default());
-        enc.write_all(data).unwrap();
-        let packed = enc.finish().unwrap();
-        let mut a = archive(&[(name, &packed)]);
-        let central = 30 + name.len() + packed.len();
-        for (header, method_at) in [(0, 8), (central, 10)] {
-            let at = header + method_at;
-            a[at..at + 2].copy_from_slice(&8u16.to_le_bytes());
-            a[at + 6..at + 10].copy_from_slice(&crc32(data).to_le_bytes());
-            a[at + 14..at + 18].copy_from_slice(&(data.len() as u32).to_le_bytes());
-        }
-        a
-    }
-
-    #[test]
-    fn reads_deflated_entries_and_checks_them() {
-        let text = b"<fmiModelDescription/> ".repeat(50);
-        let a = deflated("modelDescription.xml", &text);
-        let e = central_directory(&a).unwrap().remove(0);
-        assert!(a.len() < text.len(), "the entry is compressed");
-        assert_eq!(entry_data(&a, &e).as_deref(), Ok(&text[..]));
-        // A stream that ends early, or expands to more than the archive says, is refused.
-        let mut short = a.clone();
-        // The central header (46 bytes and the name) sits before the 22-byte end record; its
-        // uncompressed size is at byte 24.
-        let size_at = a.len() - 22 - (46 + e.name.len()) + 24;
-        short[size_at..size_at + 4].copy_from_slice(&(text.len() as u32 + 5).to_le_bytes());
-        assert!(entry_data(&short, &central_directory(&short).unwrap()[0]).is_err_and(|m| m.contains("inflates to")));
-        let mut long = a.clone();
-        long[size_at..size_at + 4].copy_from_slice(&(text.len() as u32 - 5).to_le_bytes());
-        assert!(entry_data(&long, &central_directory(&long).unwrap()[0]).is_err_and(|m| m.contains("inflates to")));
-    }
-
-    #[test]
-    fn refuses_bad_deflate_crc_mismatch_and_garbage() {
-        let first = |a: &[u8]| central_directory(a).expect("the directory itself is fine").remove(0);
-        let not_deflate = broken("a.txt", b"hello", 8, false);
-        assert!(entry_data(&not_deflate, &first(&not_deflate)).is_err(), "stored bytes are no deflate stream of that size");
-        let corrupt = broken("b.txt", b"hello", 0, true);
-        assert!(entry_data(&corrupt, &first(&corrupt)).is_err_and(|m| m.contains("b.txt: CRC mismatch")));
-        let other = broken("c.txt", b"hello", 12, false);
-        assert!(entry_data(&other, &first(&other)).is_err_and(|m| m.contains("compression method 12")));
-        assert!(central_directory(b"PK\x03\x04 certainly not a whole archive").is_err());
-        assert!(central_directory(&[]).is_err());
-        // Cut anywhere: an error, never a panic.
-        let good = archive(&[("a.txt", b"hello")]);
-        for n in 0..good.len() {
-            assert!(central_directory(&good[..n]).is_err(), "cut at {n}");
-        }
-        // A central directory pointing past the end.
-        let mut bad = good.clone();
-        let at = bad.len() - 6;
-        bad[at..at + 4].copy_from_slice(&0x7fff_0000u32.to_le_bytes());
-        assert!(central_directory(&bad).is_err());
-    }
-}
+mod tests;

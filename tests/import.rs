@@ -1,5 +1,7 @@
 //! The importer (src/importer/) on the packaged FMUs: loading, calls and their errors,
-//! instances and drop order, and archives it must refuse.
+//! instances and drop order, and archives it must refuse: corrupt ones, and hostile ones built
+//! from a packaged FMU (zip bombs, overlapping entries, duplicate names, lying headers), refused
+//! with a message naming the archive, the entry and the bound, before anything is written.
 //!
 //! Needs dist/<Model>.fmu: `cargo run --release -p fmu-build` first (run.sh does it).
 //! UUV_DIST overrides where they are looked for.
@@ -10,7 +12,7 @@ use uuv_fmi::fmi2::types::*;
 use uuv_fmi::fmu::{Causality, VarType};
 use uuv_fmi::importer::{Fmu, ImportError, Start};
 use fmu_build::FMUS;
-use uuv_fmi::zip::crc32;
+use uuv_fmi::zip::{self, crc32, Header};
 
 fn fmu_path(name: &str) -> PathBuf {
     let dist = std::env::var("UUV_DIST").map(PathBuf::from).unwrap_or_else(|_| Path::new(env!("CARGO_MANIFEST_DIR")).join("dist"));
@@ -39,7 +41,10 @@ fn every_fmu_loads_with_the_description_it_was_built_from() {
         for d in declared {
             assert_eq!(fmu.vr(d.name).expect("declared"), md.variable(d.name).expect("declared").value_reference);
         }
-        assert!(fmu.unpack_dir().join("documentation/index.html").is_file());
+        // What the import needs is extracted; the rest stays in the archive.
+        let dir = fmu.unpack_dir();
+        assert!(dir.join("modelDescription.xml").is_file() && dir.join(format!("binaries/linux64/{}.so", info.name)).is_file());
+        assert!(!dir.join("documentation").exists() && !dir.join("binaries/win64").exists());
     }
 }
 
@@ -158,9 +163,12 @@ fn refuses_deflated_corrupt_and_foreign_archives() {
     let mut deflated = good.clone();
     deflated[at.central + 10] = 8;
     let e = load_bytes(&dir, &deflated).err().expect("refused");
+    assert!(e.to_string().contains("entry modelDescription.xml: its local header and the central directory disagree on the method"), "{e}");
+    deflated[8] = 8;
+    let e = load_bytes(&dir, &deflated).err().expect("refused");
     assert!(matches!(e, ImportError::Archive { .. }));
-    // Stored bytes relabelled as deflated are no deflate stream (a real deflated entry loads:
-    // tests/test_own_hull.py, and src/zip.rs's tests).
+    // Stored bytes relabelled as deflated (in both headers) are no deflate stream (real
+    // deflated entries load: a_deflated_archive_with_resources_loads, tests/test_own_hull.py).
     assert!(e.to_string().contains("entry modelDescription.xml: not a valid deflate stream"), "{e}");
 
     let mut corrupt = good.clone();
@@ -186,5 +194,136 @@ fn refuses_deflated_corrupt_and_foreign_archives() {
     let e = load_bytes(&dir, b"certainly not a zip archive").err().expect("refused");
     assert!(e.to_string().contains("not a ZIP archive"), "{e}");
     assert!(matches!(Fmu::load(&dir.join("missing.fmu")), Err(ImportError::Io { .. })));
+    std::fs::remove_dir_all(&dir).expect("clean up");
+}
+
+/// The entries of the packaged FMU `name`: (name, content).
+fn files_of(name: &str) -> Vec<(String, Vec<u8>)> {
+    let bytes = std::fs::read(fmu_path(name)).expect("read");
+    let a = zip::Archive::parse(&bytes).expect("a packaged FMU is a valid archive");
+    a.entries().iter().map(|e| (e.name.clone(), a.read(e).expect("readable").into_owned())).collect()
+}
+
+/// MotherSubmarine's entries (stored) and then `extra` (headers and data as given), with every
+/// one of `shared`'s names in the central directory pointing at the first of `extra`.
+fn hostile(extra: &[(Header, &[u8])], shared: &[&str]) -> Vec<u8> {
+    let good = files_of("MotherSubmarine");
+    let mut entries: Vec<(Header, &[u8])> = good.iter().map(|(name, data)| (Header::stored(name, data), &data[..])).collect();
+    let first_extra = entries.len();
+    entries.extend(extra.iter().cloned());
+    let mut body = Vec::new();
+    let mut central = Vec::new();
+    for (h, data) in &entries {
+        central.push((h.clone(), body.len() as u32));
+        body.extend(h.local());
+        body.extend_from_slice(data);
+    }
+    let (h, at) = central[first_extra].clone();
+    central.extend(shared.iter().map(|name| (Header { name: name.to_string(), ..h.clone() }, at)));
+    zip::finish(body, &central)
+}
+
+/// The bytes of every file below `dir` (0 if it does not exist).
+fn bytes_below(dir: &Path) -> u64 {
+    let Ok(list) = std::fs::read_dir(dir) else { return 0 };
+    list.flatten().map(|e| if e.path().is_dir() { bytes_below(&e.path()) } else { e.metadata().map_or(0, |m| m.len()) }).sum()
+}
+
+/// Loads `zip` into a fresh dir/unpacked; asserts that it is refused with a message that names
+/// the archive and contains each of `words`, and that at most `written` bytes were extracted.
+fn assert_refused(dir: &Path, zip: &[u8], words: &[&str], written: u64) {
+    let _ = std::fs::remove_dir_all(dir.join("unpacked"));
+    let e = load_bytes(dir, zip).err().expect("refused").to_string();
+    assert!(e.starts_with(&dir.join("Patched.fmu").display().to_string()), "{e}");
+    assert!(words.iter().all(|w| e.contains(w)), "{e}");
+    let n = bytes_below(&dir.join("unpacked"));
+    assert!(n <= written, "{n} bytes extracted: {e}");
+}
+
+#[test]
+fn refuses_zip_bombs_before_inflating_them() {
+    let dir = scratch("bombs");
+    // Ten entries sharing one deflated stream of 8 MiB of zeros: 80 MiB if inflated.
+    let (kernel, packed) = Header::zeros("resources/bomb0", 8 << 20);
+    let names: Vec<String> = (1..10).map(|i| format!("resources/bomb{i}")).collect();
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    let bomb = hostile(&[(kernel, &packed)], &names);
+    assert!(bomb.len() < 4 << 20);
+    assert_refused(&dir, &bomb, &["entries resources/bomb0", "and resources/bomb1", "overlap"], 0);
+    // One entry of a thousand to one, above the bound per entry.
+    let (big, packed) = Header::zeros("resources/big.bin", zip::MAX_ENTRY_SIZE + 1);
+    assert_refused(&dir, &hostile(&[(big, &packed)], &[]), &["entry resources/big.bin", "above the bound of 134217728 bytes per entry"], 0);
+    // Four such entries at the bound, each its own copy: above the bound per archive with the
+    // FMU's own entries.
+    let (full, packed) = Header::zeros("resources/0.bin", zip::MAX_ENTRY_SIZE);
+    let four: Vec<(Header, &[u8])> = (0..4).map(|i| (Header { name: format!("resources/{i}.bin"), ..full.clone() }, &packed[..])).collect();
+    assert_refused(&dir, &hostile(&four, &[]), &["entry resources/3.bin", "above the bound of 536870912 bytes per archive"], 0);
+    std::fs::remove_dir_all(&dir).expect("clean up");
+}
+
+#[test]
+fn refuses_duplicate_names_and_overlapping_entries() {
+    let dir = scratch("duplicates");
+    let good = files_of("MotherSubmarine");
+    let with = |extra: &[(&str, &[u8])]| {
+        let mut files = good.clone();
+        files.extend(extra.iter().map(|(n, d)| (n.to_string(), d.to_vec())));
+        zip::write(&files)
+    };
+    // A second model description: readers that take the first and readers that take the last
+    // would load two different models.
+    let other = String::from_utf8(good[0].1.clone()).expect("UTF-8").replace("MotherSubmarine", "Other");
+    assert_refused(&dir, &with(&[("modelDescription.xml", other.as_bytes())]), &["entries \"modelDescription.xml\" and \"modelDescription.xml\"", "duplicate"], 0);
+    // A second binary, or one that differs only in case.
+    let so = "binaries/linux64/MotherSubmarine.so";
+    assert_refused(&dir, &with(&[(so, b"\x7fELF not this one")]), &[&format!("entries {so:?} and {so:?}"), "duplicate"], 0);
+    assert_refused(&dir, &with(&[("binaries/linux64/mothersubmarine.SO", b"\x7fELF")]), &["the same path", "duplicate"], 0);
+    // Paths outside the archive.
+    assert_refused(&dir, &with(&[("resources/../../evil", b"x")]), &["not a relative path inside the archive"], 0);
+    // The binary's data also under another name, at the same offset.
+    let so_at = good.iter().position(|(n, _)| n == so).expect("the binary");
+    let (name, data) = &good[so_at];
+    let shared = hostile(&[(Header { name: "resources/copy.so".into(), ..Header::stored(name, data) }, &data[..])], &["resources/other.so"]);
+    assert_refused(&dir, &shared, &["entries resources/copy.so", "and resources/other.so", "overlap"], 0);
+    std::fs::remove_dir_all(&dir).expect("clean up");
+}
+
+#[test]
+fn refuses_headers_that_lie_about_sizes() {
+    let dir = scratch("liars");
+    let good = std::fs::read(fmu_path("MotherSubmarine")).expect("read");
+    // The local header of modelDescription.xml says one byte less than the central directory
+    // (the reader that goes by the local header reads another document).
+    let mut local = good.clone();
+    let size = u32::from_le_bytes(local[22..26].try_into().expect("4 bytes"));
+    for field in [18, 22] {
+        local[field..field + 4].copy_from_slice(&(size - 1).to_le_bytes());
+    }
+    assert_refused(&dir, &local, &["entry modelDescription.xml", "local header and the central directory disagree on the CRC or the sizes"], 0);
+    // Both headers of an extra entry say 1 MiB; its stream inflates to 64 MiB: inflation stops
+    // after the first 1 MiB, and the file is removed.
+    let (real, packed) = Header::zeros("resources/liar.bin", 64 << 20);
+    let liar = Header { size: 1 << 20, ..real };
+    assert_refused(&dir, &hostile(&[(liar, &packed)], &[]), &["entry resources/liar.bin: inflates to more than the 1048576 bytes its headers declare"], 4 << 20);
+    assert!(!dir.join("unpacked/resources/liar.bin").exists());
+    std::fs::remove_dir_all(&dir).expect("clean up");
+}
+
+#[test]
+fn a_deflated_archive_with_resources_loads() {
+    // As zipfile (PythonFMU, a hull of one's own) writes it: every entry deflated, with a folder entry and a resource the
+    // import needs.
+    let dir = scratch("deflated");
+    let mut files = files_of("MotherSubmarine");
+    files.push(("resources/".into(), Vec::new()));
+    files.push(("resources/table.csv".into(), b"t,x\n0,1\n".to_vec()));
+    let deflated: Vec<(Header, Vec<u8>)> = files.iter().map(|(n, d)| Header::deflated(n, d)).collect();
+    let entries: Vec<(Header, &[u8])> = deflated.iter().map(|(h, d)| (h.clone(), &d[..])).collect();
+    let fmu = load_bytes(&dir, &zip::assemble(&entries)).expect("loads");
+    assert_eq!(std::fs::read(fmu.unpack_dir().join("resources/table.csv")).expect("extracted"), b"t,x\n0,1\n");
+    assert!(!fmu.unpack_dir().join("documentation").exists());
+    let mut a = fmu.instantiate("a").expect("instantiates");
+    a.setup_experiment(None, 0.0, None).expect("setup");
+    drop((a, fmu));
     std::fs::remove_dir_all(&dir).expect("clean up");
 }

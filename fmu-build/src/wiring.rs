@@ -12,7 +12,6 @@ use std::path::{Path, PathBuf};
 use fmu_build::Fmu;
 use uuv_fmi::fmu::structure::number;
 use uuv_fmi::fmu::{Causality, VarType};
-use uuv_fmi::importer::ModelDescription;
 use uuv_fmi::system::{Declaration, Loop, Role, Scenario, ROLES};
 
 /// One variable of a unit, under the FMU's own name.
@@ -48,15 +47,8 @@ impl Unit {
 
     /// A foreign FMU at `path`; `names` maps the loop's names to its own.
     pub fn foreign(path: &Path, names: Vec<(String, String)>) -> Result<Unit, String> {
-        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let entries = uuv_fmi::zip::central_directory(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-        let entry = entries
-            .iter()
-            .find(|e| e.name == "modelDescription.xml")
-            .ok_or_else(|| format!("{}: no modelDescription.xml in the archive", path.display()))?;
-        let xml = uuv_fmi::zip::entry_data(&bytes, entry).map_err(|e| format!("{}: {e}", path.display()))?;
-        let xml = std::str::from_utf8(&xml).map_err(|_| format!("{}: modelDescription.xml is not UTF-8", path.display()))?;
-        let md = ModelDescription::parse(xml).map_err(|e| format!("{}: {e}", path.display()))?;
+        // The importer's reader: the archive checked as the Rust master checks it.
+        let md = uuv_fmi::importer::read_model_description(path).map_err(|e| e.to_string())?;
         let ports = md.variables.iter().map(|v| Port { name: v.name.clone(), ty: v.ty, causality: v.causality }).collect();
         let unit = Unit { name: md.model_name, path: path.to_path_buf(), ports, names };
         for (ours, theirs) in &unit.names {

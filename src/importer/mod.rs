@@ -1,9 +1,11 @@
 //! The importer's side of FMI 2.0 co-simulation: load a packaged FMU and drive its instances.
 //!
-//! [`Fmu::load`] reads the archive's central directory, extracts its entries (stored ones only,
-//! as `fmu-build` writes them; [`crate::zip`]) into a fresh directory, parses
-//! `modelDescription.xml` ([`description`]), `dlopen`s `binaries/linux64/<modelIdentifier>.so` and
-//! resolves the 34 FMI 2.0 co-simulation functions into a [`Functions`] table ([`library`]).
+//! [`Fmu::load`] reads the archive as a hostile one (`archive.rs`, [`crate::zip`]: bounded
+//! inflation, no overlapping entries, no duplicate names, no path outside the archive), parses
+//! `modelDescription.xml` ([`description`]) before anything else is inflated, extracts what the
+//! import needs (the model description, `binaries/linux64/`, `resources/`) into a fresh
+//! directory, `dlopen`s `binaries/linux64/<modelIdentifier>.so` and resolves the 34 FMI 2.0
+//! co-simulation functions into a [`Functions`] table ([`library`]).
 //! [`Fmu::instantiate`] gives an [`Instance`] ([`instance`]) whose calls return `Result`: an FMU
 //! status other than OK or Warning is an [`ImportError::Call`] with the messages the FMU logged.
 //!
@@ -11,18 +13,19 @@
 //! is closed, and the extracted directory removed, when the [`Fmu`] and its last instance are
 //! gone (both hold the library through an `Rc`).
 
+mod archive;
 pub mod description;
 pub mod instance;
 pub mod library;
 
 use std::fmt;
-use std::path::{Component, Path, PathBuf};
+use std::path::{Path, PathBuf};
 use std::rc::Rc;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::fmi2::types::*;
-use crate::zip;
+use archive::UnpackDir;
 
+pub use archive::read_model_description;
 pub use description::{ModelDescription, ScalarVariable, Start};
 pub use instance::{callbacks, check_status, same_length, Instance, Log, LogMessage};
 pub use library::{Functions, Library, FUNCTION_NAMES};
@@ -38,7 +41,8 @@ const PLATFORM: &str = "linux64";
 pub enum ImportError {
     /// Reading the FMU file, or writing its extracted entries.
     Io { path: PathBuf, error: std::io::Error },
-    /// The FMU file is not a ZIP archive this loader reads (compressed or corrupt entries).
+    /// The FMU file is not a ZIP archive this loader reads (other methods, corrupt or hostile
+    /// entries: over a bound, overlapping, duplicate, outside the archive).
     Archive { path: PathBuf, message: String },
     /// `modelDescription.xml` is missing, malformed, or describes what this loader cannot drive.
     ModelDescription { path: PathBuf, message: String },
@@ -101,73 +105,7 @@ pub fn status_name(status: Fmi2Status) -> String {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Extraction
-
-/// The entry's path below the extraction directory; refuses absolute paths and `..`.
-fn relative_path(name: &str) -> Result<PathBuf, String> {
-    let path = Path::new(name);
-    if name.is_empty() || name.contains('\\') || !path.components().all(|c| matches!(c, Component::Normal(_) | Component::CurDir)) {
-        return Err(format!("entry {name:?}: not a relative path inside the archive"));
-    }
-    Ok(path.to_path_buf())
-}
-
-/// Writes every entry of `archive` below `dir`.
-fn extract(archive: &[u8], entries: &[zip::Entry], dir: &Path) -> Result<(), ImportError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |error| ImportError::Io { path, error }
-    };
-    for e in entries {
-        let rel = relative_path(&e.name).map_err(|message| ImportError::Archive { path: dir.to_path_buf(), message })?;
-        let target = dir.join(rel);
-        if e.name.ends_with('/') {
-            std::fs::create_dir_all(&target).map_err(io(&target))?;
-            continue;
-        }
-        let data = zip::entry_data(archive, e).map_err(|message| ImportError::Archive { path: dir.to_path_buf(), message })?;
-        if let Some(parent) = target.parent() {
-            std::fs::create_dir_all(parent).map_err(io(parent))?;
-        }
-        std::fs::write(&target, &data).map_err(io(&target))?;
-    }
-    Ok(())
-}
-
-// ---------------------------------------------------------------------------------------------
 // The FMU and its instances
-
-/// Where the archive was extracted; removed on drop if we made it.
-struct UnpackDir {
-    path: PathBuf,
-    remove: bool,
-}
-
-impl UnpackDir {
-    /// A new directory under the system's temporary directory.
-    fn fresh(stem: &str) -> Result<UnpackDir, ImportError> {
-        static SEQ: AtomicUsize = AtomicUsize::new(0);
-        let base = std::env::temp_dir();
-        loop {
-            let n = SEQ.fetch_add(1, Ordering::Relaxed);
-            let path = base.join(format!("uuv-fmi-{stem}-{}-{n}", std::process::id()));
-            match std::fs::create_dir(&path) {
-                Ok(()) => return Ok(UnpackDir { path, remove: true }),
-                // Left behind by an earlier process with our pid: take the next number.
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && n < 1_000_000 => continue,
-                Err(error) => return Err(ImportError::Io { path, error }),
-            }
-        }
-    }
-}
-
-impl Drop for UnpackDir {
-    fn drop(&mut self) {
-        if self.remove {
-            let _ = std::fs::remove_dir_all(&self.path);
-        }
-    }
-}
 
 /// What an FMU and its instances share. Fields drop in order: the library is closed before
 /// its directory is removed.
@@ -190,35 +128,26 @@ impl Fmu {
     pub fn load(path: &Path) -> Result<Fmu, ImportError> {
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let stem: String = stem.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
-        Self::load_in(path, UnpackDir::fresh(&stem)?)
+        Self::load_with(path, || UnpackDir::fresh(&stem))
     }
 
     /// Loads the FMU at `path`, extracting it into `dir` (created if missing, kept afterwards).
     pub fn load_into(path: &Path, dir: &Path) -> Result<Fmu, ImportError> {
-        std::fs::create_dir_all(dir).map_err(|error| ImportError::Io { path: dir.to_path_buf(), error })?;
-        Self::load_in(path, UnpackDir { path: dir.to_path_buf(), remove: false })
+        Self::load_with(path, || UnpackDir::kept(dir))
     }
 
-    fn load_in(path: &Path, dir: UnpackDir) -> Result<Fmu, ImportError> {
-        let bytes = std::fs::read(path).map_err(|error| ImportError::Io { path: path.to_path_buf(), error })?;
-        let archive = |message: String| ImportError::Archive { path: path.to_path_buf(), message };
-        let entries = zip::central_directory(&bytes).map_err(archive)?;
-        extract(&bytes, &entries, &dir.path).map_err(|e| match e {
-            ImportError::Archive { message, .. } => archive(message),
-            other => other,
-        })?;
-        let md_error = |message: String| ImportError::ModelDescription { path: path.to_path_buf(), message };
-        let md_entry = entries
-            .iter()
-            .find(|e| e.name == "modelDescription.xml")
-            .ok_or_else(|| md_error("no modelDescription.xml in the archive".into()))?;
-        let xml = zip::entry_data(&bytes, md_entry).map_err(archive)?;
-        let xml = std::str::from_utf8(&xml).map_err(|_| md_error("modelDescription.xml is not UTF-8".into()))?;
-        let description = ModelDescription::parse(xml).map_err(md_error)?;
+    /// The archive and its model description checked first; the directory made only then.
+    fn load_with(path: &Path, dir: impl FnOnce() -> Result<UnpackDir, ImportError>) -> Result<Fmu, ImportError> {
+        let bytes = archive::read_file(path)?;
+        let zip = archive::parse(path, &bytes)?;
+        let description = archive::description(path, &zip)?;
         let binary = format!("binaries/{PLATFORM}/{}.so", description.model_identifier);
-        if relative_path(&binary).is_err() || !entries.iter().any(|e| e.name == binary) {
-            return Err(archive(format!("no {binary} in the archive (modelIdentifier {:?})", description.model_identifier)));
+        if zip.find(&binary).is_none() {
+            let message = format!("no {binary} in the archive (modelIdentifier {:?})", description.model_identifier);
+            return Err(ImportError::Archive { path: path.to_path_buf(), message });
         }
+        let dir = dir()?;
+        archive::extract(path, &zip, &dir.path)?;
         let library = Library::open(&dir.path.join(&binary))?;
         Ok(Fmu { loaded: Rc::new(Loaded { library, description, dir }) })
     }
@@ -251,22 +180,32 @@ impl Fmu {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::zip;
 
     #[test]
-    fn refuses_paths_outside_the_directory() {
-        for name in ["../evil", "/etc/passwd", "a/../../b", "a\\b", ""] {
-            assert!(relative_path(name).is_err(), "{name:?}");
-        }
-        assert_eq!(relative_path("binaries/linux64/M.so"), Ok(PathBuf::from("binaries/linux64/M.so")));
-    }
-
-    #[test]
-    fn extracts_into_a_directory_removed_on_drop() {
-        let a = zip::write(&[("modelDescription.xml".into(), b"<x/>".to_vec()), ("documentation/index.html".into(), b"<p/>".to_vec())]);
+    fn extracts_what_the_import_needs_into_a_directory_removed_on_drop() {
+        let a = zip::write(&[
+            ("modelDescription.xml".into(), b"<x/>".to_vec()),
+            ("binaries/linux64/M.so".into(), b"\x7fELF".to_vec()),
+            ("binaries/linux64_other/N.so".into(), b"\x7fELF".to_vec()),
+            ("binaries/win64/M.dll".into(), b"MZ".to_vec()),
+            ("resources/".into(), Vec::new()),
+            ("./resources//table.csv".into(), b"1,2".to_vec()),
+            ("documentation/index.html".into(), b"<p/>".to_vec()),
+        ]);
         let dir = UnpackDir::fresh("unit_test").expect("a temporary directory");
         let path = dir.path.clone();
-        extract(&a, &zip::central_directory(&a).expect("valid"), &path).expect("extracts");
-        assert_eq!(std::fs::read(path.join("documentation/index.html")).expect("written"), b"<p/>");
+        archive::extract(Path::new("unit.fmu"), &zip::Archive::parse(&a).expect("valid"), &path).expect("extracts");
+        for (name, extracted) in [
+            ("modelDescription.xml", true),
+            ("binaries/linux64/M.so", true),
+            ("resources/table.csv", true),
+            ("binaries/linux64_other/N.so", false),
+            ("binaries/win64/M.dll", false),
+            ("documentation/index.html", false),
+        ] {
+            assert_eq!(path.join(name).is_file(), extracted, "{name}");
+        }
         drop(dir);
         assert!(!path.exists());
     }
