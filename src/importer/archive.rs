@@ -1,12 +1,15 @@
 //! The FMU's archive, read as a hostile one ([`crate::zip`]): the file read only within
 //! [`zip::MAX_TOTAL_SIZE`], the central directory and local headers checked, the model
 //! description read and parsed before any other entry is inflated, then only what the import
-//! needs extracted ([`needed`]) into a directory removed with the FMU ([`UnpackDir`]).
+//! needs extracted ([`needed`]) into a directory removed with the FMU ([`UnpackDir`],
+//! [`cleanup`](super::cleanup)).
 
 use std::io::Read;
+use std::os::fd::OwnedFd;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use super::cleanup;
 use super::description::ModelDescription;
 use super::{ImportError, PLATFORM};
 use crate::zip::{self, Archive, CopyError};
@@ -99,19 +102,28 @@ pub(super) fn extract(path: &Path, archive: &Archive, dir: &Path) -> Result<(), 
 /// Where the archive was extracted; removed on drop if we made it.
 pub(super) struct UnpackDir {
     pub(super) path: PathBuf,
+    /// Ours to remove (registered with [`cleanup`]), or one we were given.
     remove: bool,
+    /// Our lock on it ([`cleanup::hold`]).
+    _lock: Option<OwnedFd>,
 }
 
 impl UnpackDir {
-    /// A new directory under the system's temporary directory.
+    /// A new directory under the system's temporary directory, removed on drop, at exit or on
+    /// a signal ([`cleanup`]); one that an ended process left there is removed first.
     pub(super) fn fresh(stem: &str) -> Result<UnpackDir, ImportError> {
         static SEQ: AtomicUsize = AtomicUsize::new(0);
         let base = std::env::temp_dir();
+        cleanup::reap(&base);
         loop {
             let n = SEQ.fetch_add(1, Ordering::Relaxed);
-            let path = base.join(format!("uuv-fmi-{stem}-{}-{n}", std::process::id()));
+            let path = base.join(format!("{}{stem}-{}-{n}", cleanup::PREFIX, std::process::id()));
             match std::fs::create_dir(&path) {
-                Ok(()) => return Ok(UnpackDir { path, remove: true }),
+                Ok(()) => {
+                    cleanup::register(&path);
+                    let lock = cleanup::hold(&path);
+                    return Ok(UnpackDir { path, remove: true, _lock: lock });
+                }
                 // Left behind by an earlier process with our pid: take the next number.
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && n < 1_000_000 => continue,
                 Err(error) => return Err(ImportError::Io { path, error }),
@@ -122,14 +134,14 @@ impl UnpackDir {
     /// `path`, created if missing and kept afterwards.
     pub(super) fn kept(path: &Path) -> Result<UnpackDir, ImportError> {
         std::fs::create_dir_all(path).map_err(|error| ImportError::Io { path: path.to_path_buf(), error })?;
-        Ok(UnpackDir { path: path.to_path_buf(), remove: false })
+        Ok(UnpackDir { path: path.to_path_buf(), remove: false, _lock: None })
     }
 }
 
 impl Drop for UnpackDir {
     fn drop(&mut self) {
         if self.remove {
-            let _ = std::fs::remove_dir_all(&self.path);
+            cleanup::remove(&self.path);
         }
     }
 }

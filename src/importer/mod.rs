@@ -11,9 +11,11 @@
 //!
 //! Drop order: an [`Instance`] frees its component first, then its logger; the shared library
 //! is closed, and the extracted directory removed, when the [`Fmu`] and its last instance are
-//! gone (both hold the library through an `Rc`).
+//! gone (both hold the library through an `Rc`); at exit, or on SIGINT, SIGTERM or SIGHUP, if
+//! they are still there ([`cleanup`]).
 
 mod archive;
+mod cleanup;
 pub mod description;
 pub mod instance;
 pub mod library;
@@ -124,7 +126,7 @@ pub struct Fmu {
 
 impl Fmu {
     /// Loads the FMU at `path`, extracting it into a fresh temporary directory (removed when
-    /// the FMU and its instances are dropped).
+    /// the FMU and its instances are dropped, at exit, or on SIGINT, SIGTERM, SIGHUP).
     pub fn load(path: &Path) -> Result<Fmu, ImportError> {
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let stem: String = stem.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
@@ -146,8 +148,12 @@ impl Fmu {
             let message = format!("no {binary} in the archive (modelIdentifier {:?})", description.model_identifier);
             return Err(ImportError::Archive { path: path.to_path_buf(), message });
         }
-        let dir = dir()?;
-        archive::extract(path, &zip, &dir.path)?;
+        let dir = {
+            let _writing = cleanup::writing();
+            let dir = dir()?;
+            archive::extract(path, &zip, &dir.path)?;
+            dir
+        };
         let library = Library::open(&dir.path.join(&binary))?;
         Ok(Fmu { loaded: Rc::new(Loaded { library, description, dir }) })
     }
