@@ -4,10 +4,9 @@ left behind when the master ends normally, when it refuses a hostile archive, wh
 SIGTERM or SIGHUP interrupt it (it then ends by that signal), or, for a master killed with
 SIGKILL, once the next master has run.
 
-The debug build of the example is enough (and quicker to build than the release one).
+The master is test_rust_master's: the release build of the example.
 """
 
-import json
 import os
 import pathlib
 import shutil
@@ -18,24 +17,11 @@ import zipfile
 
 import pytest
 
-from conftest import REPO, fmu_file
+from conftest import fmu_file
+from test_rust_master import cosim  # noqa: F401  (the session fixture)
 
 # The paper loop's FMUs, the ones the master loads by default.
 UNITS = ("MotherSubmarine", "UuvPlant", "UuvController")
-
-
-@pytest.fixture(scope="session")
-def cosim_debug() -> pathlib.Path:
-    """The debug build of examples/cosim.rs (cargo says where it is)."""
-    cargo = os.environ.get("CARGO", "cargo")
-    out = subprocess.run([cargo, "build", "--example", "cosim", "--message-format=json"], cwd=REPO, capture_output=True, text=True)
-    if out.returncode != 0:
-        pytest.fail(f"cargo build --example cosim failed:\n{out.stderr[-4000:]}")
-    for line in out.stdout.splitlines():
-        msg = json.loads(line)
-        if msg.get("reason") == "compiler-artifact" and msg["target"]["name"] == "cosim" and msg.get("executable"):
-            return pathlib.Path(msg["executable"])
-    pytest.fail("cargo built no executable for the example cosim")
 
 
 @pytest.fixture
@@ -59,7 +45,7 @@ def default_signals():
 
 def start_long_run(cosim, dist, env):
     """A master on a run far longer than the test (metrics only: no rows kept)."""
-    return subprocess.Popen([str(cosim), "--dist", str(dist), "--stop", "100000", "--metrics"], env=env,
+    return subprocess.Popen([str(cosim), "--dist", str(dist), "--stop", "1000000", "--envelope-bin", "1000000", "--metrics"], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=default_signals)
 
 
@@ -87,9 +73,9 @@ def dist(dist_dir):
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT, signal.SIGHUP], ids=lambda s: s.name)
-def test_an_interrupted_master_removes_its_folders(cosim_debug, dist, tmpdir_env, sig):
+def test_an_interrupted_master_removes_its_folders(cosim, dist, tmpdir_env, sig):  # noqa: F811
     tmp, env = tmpdir_env
-    proc = start_long_run(cosim_debug, dist, env)
+    proc = start_long_run(cosim, dist, env)
     wait_extracted(proc, tmp)
     assert len(folders(tmp)) == len(UNITS)
     proc.send_signal(sig)
@@ -101,26 +87,26 @@ def test_an_interrupted_master_removes_its_folders(cosim_debug, dist, tmpdir_env
     assert folders(tmp) == []
 
 
-def test_a_normal_run_removes_its_folders(cosim_debug, dist, tmpdir_env):
+def test_a_normal_run_removes_its_folders(cosim, dist, tmpdir_env):  # noqa: F811
     tmp, env = tmpdir_env
-    out = subprocess.run([str(cosim_debug), "--dist", str(dist), "--stop", "1", "--quiet"], env=env, capture_output=True, text=True, timeout=300)
+    out = subprocess.run([str(cosim), "--dist", str(dist), "--stop", "1", "--quiet"], env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert folders(tmp) == []
 
 
-def test_the_folders_of_a_killed_master_go_with_the_next_run(cosim_debug, dist, tmpdir_env):
+def test_the_folders_of_a_killed_master_go_with_the_next_run(cosim, dist, tmpdir_env):  # noqa: F811
     tmp, env = tmpdir_env
-    proc = start_long_run(cosim_debug, dist, env)
+    proc = start_long_run(cosim, dist, env)
     wait_extracted(proc, tmp)
     proc.kill()
     proc.wait(timeout=30)
     assert len(folders(tmp)) == len(UNITS), "SIGKILL cannot be handled: the folders stay"
-    out = subprocess.run([str(cosim_debug), "--dist", str(dist), "--stop", "1", "--quiet"], env=env, capture_output=True, text=True, timeout=300)
+    out = subprocess.run([str(cosim), "--dist", str(dist), "--stop", "1", "--quiet"], env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert folders(tmp) == [], "the next master removed the folders of the process that is gone"
 
 
-def test_a_hostile_archive_is_refused_and_leaves_nothing(cosim_debug, dist, tmpdir_env, tmp_path):
+def test_a_hostile_archive_is_refused_and_leaves_nothing(cosim, dist, tmpdir_env, tmp_path):  # noqa: F811
     """MotherSubmarine.fmu with a second modelDescription.xml (zipfile writes it, with a
     warning): fmpy reads the last one, the master refuses both."""
     tmp, env = tmpdir_env
@@ -133,7 +119,7 @@ def test_a_hostile_archive_is_refused_and_leaves_nothing(cosim_debug, dist, tmpd
             z.writestr(info, good.read(info))
         with pytest.warns(UserWarning, match="Duplicate name"):
             z.writestr("modelDescription.xml", good.read("modelDescription.xml").replace(b"MotherSubmarine", b"Other"))
-    out = subprocess.run([str(cosim_debug), "--dist", str(hostile), "--stop", "1", "--quiet"], env=env, capture_output=True, text=True, timeout=300)
+    out = subprocess.run([str(cosim), "--dist", str(hostile), "--stop", "1", "--quiet"], env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 1
     assert "MotherSubmarine.fmu: entries \"modelDescription.xml\" and \"modelDescription.xml\" are the same path" in out.stderr, out.stderr
     assert folders(tmp) == []

@@ -144,10 +144,10 @@ impl Fmu {
         let zip = archive::parse(path, &bytes)?;
         let description = archive::description(path, &zip)?;
         let binary = format!("binaries/{PLATFORM}/{}.so", description.model_identifier);
-        if zip.find(&binary).is_none() {
+        let Some(binary) = zip.find(&binary).map(|e| e.path.clone()) else {
             let message = format!("no {binary} in the archive (modelIdentifier {:?})", description.model_identifier);
             return Err(ImportError::Archive { path: path.to_path_buf(), message });
-        }
+        };
         let dir = {
             let _writing = cleanup::writing();
             let dir = dir()?;
