@@ -244,12 +244,12 @@ pub fn finish(mut out: Vec<u8>, central: &[(Header, u32)]) -> Vec<u8> {
 // Reading
 
 /// The most one entry may inflate to: 128 MiB. This project's largest entry, a Linux binary,
-/// is 0.63 MB; a third-party FMU's binaries are tens of MB, one entry each. An entry whose
+/// is 0.73 MB; a third-party FMU's binaries are tens of MB, one entry each. An entry whose
 /// headers declare more is refused before anything is inflated.
 pub const MAX_ENTRY_SIZE: u64 = 128 << 20;
 
 /// The most all the entries of an archive may inflate to together: 512 MiB (an FMU of this
-/// project: 1.3 MB at most; a third-party one with binaries for several platforms: tens of MB
+/// project: 1.5 MB at most; a third-party one with binaries for several platforms: tens of MB
 /// to a few hundred). Also the largest archive file the importer reads: its entries could not
 /// be within the bound otherwise (to the few bytes of headers).
 pub const MAX_TOTAL_SIZE: u64 = 512 << 20;
