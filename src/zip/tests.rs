@@ -2,6 +2,8 @@
 //! and every kind of hostile archive is refused with a message naming the entry (and the
 //! bound), before anything is inflated, or as soon as an entry inflates past its declared size.
 
+use std::borrow::Cow;
+
 use super::*;
 
 fn archive(files: &[(&str, &[u8])]) -> Vec<u8> {
