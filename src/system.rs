@@ -116,7 +116,8 @@ struct File {
 }
 
 /// Everything examples/scenarios.json declares, checked: every role has its FMU, every
-/// connection names roles, no input is fed twice, every scenario names a loop and has a grid.
+/// connection names roles, no input is fed twice, every scenario names a loop and has a grid
+/// ([`crate::grid::steps`]).
 #[derive(Clone, Debug)]
 pub struct Declaration {
     pub loops: BTreeMap<String, Loop>,
@@ -151,10 +152,7 @@ impl Declaration {
             if !loops.contains_key(&sc.loop_name) {
                 return Err(format!("scenario {name} names no loop of {:?}", loops.keys().collect::<Vec<_>>()));
             }
-            let n = (sc.stop_time / sc.step).round();
-            if !(sc.step > 0.0 && n >= 1.0 && (n * sc.step - sc.stop_time).abs() <= 1e-9 * sc.stop_time.abs()) {
-                return Err(format!("scenario {name}: stop_time {} is not a multiple of step {}", sc.stop_time, sc.step));
-            }
+            crate::grid::steps(sc.stop_time, sc.step).map_err(|e| format!("scenario {name}: {e}"))?;
             sc.name = name.clone();
             scenarios.insert(name, sc);
         }
