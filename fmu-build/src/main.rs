@@ -112,14 +112,7 @@ fn hull(root: &Path, args: &[String]) -> Result<(), String> {
             "--dist" => dist = PathBuf::from(value()?),
             "--loop" => loop_name = Some(value()?),
             "--scenario" => scenario = Some(value()?),
-            "--connect" => {
-                let pair = value()?;
-                let (theirs, ours) = pair
-                    .split_once('=')
-                    .filter(|(t, o)| !t.is_empty() && !o.is_empty())
-                    .ok_or_else(|| format!("--connect {pair:?}: expected THEIRS=OURS (e.g. north=x)"))?;
-                names.push((ours.to_string(), theirs.to_string()));
-            }
+            "--connect" => names.push(uuv_fmi::system::connect(&value()?)?),
             other => return Err(format!("hull: unknown option {other:?} (--plant PATH --connect THEIRS=OURS ... --loop NAME | --scenario NAME --dist DIR --out DIR)")),
         }
     }

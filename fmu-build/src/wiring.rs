@@ -13,15 +13,9 @@ use fmu_build::Fmu;
 use uuv_fmi::fmu::structure::number;
 use uuv_fmi::fmu::{Causality, VarType};
 use uuv_fmi::importer::ModelDescription;
-use uuv_fmi::system::{Declaration, Loop, Role, Scenario, ROLES};
+pub use uuv_fmi::system::Port;
+use uuv_fmi::system::{check_hull, Bound, Declaration, Loop, Role, Scenario, ROLES};
 
-/// One variable of a unit, under the FMU's own name.
-#[derive(Clone, Debug)]
-pub struct Port {
-    pub name: String,
-    pub ty: VarType,
-    pub causality: Causality,
-}
 
 /// One FMU of the loop.
 #[derive(Clone, Debug)]
@@ -58,13 +52,7 @@ impl Unit {
         let xml = std::str::from_utf8(&xml).map_err(|_| format!("{}: modelDescription.xml is not UTF-8", path.display()))?;
         let md = ModelDescription::parse(xml).map_err(|e| format!("{}: {e}", path.display()))?;
         let ports = md.variables.iter().map(|v| Port { name: v.name.clone(), ty: v.ty, causality: v.causality }).collect();
-        let unit = Unit { name: md.model_name, path: path.to_path_buf(), ports, names };
-        for (ours, theirs) in &unit.names {
-            if unit.port(theirs).is_none() {
-                return Err(format!("{} has no variable {theirs:?} (--connect {theirs}={ours})", unit.name));
-            }
-        }
-        Ok(unit)
+        Ok(Unit { name: md.model_name, path: path.to_path_buf(), ports, names })
     }
 
     /// The FMU's file name.
@@ -72,25 +60,14 @@ impl Unit {
         self.path.file_name().map_or_else(|| format!("{}.fmu", self.name), |f| f.to_string_lossy().into_owned())
     }
 
-    /// The FMU's own name of the loop's variable `ours`.
-    pub fn own<'a>(&'a self, ours: &'a str) -> &'a str {
-        self.names.iter().find(|(o, _)| o == ours).map_or(ours, |(_, theirs)| theirs.as_str())
-    }
-
-    fn port(&self, own: &str) -> Option<&Port> {
-        self.ports.iter().find(|p| p.name == own)
+    /// The unit as the library's checks of a loop's wiring see it.
+    pub fn bound(&self) -> Bound<'_> {
+        Bound { name: &self.name, ports: &self.ports, names: &self.names }
     }
 
     /// The loop's variable `ours`, in this FMU.
     pub fn variable(&self, ours: &str) -> Result<&Port, String> {
-        let own = self.own(ours);
-        self.port(own).ok_or_else(|| {
-            if own == ours && !self.names.is_empty() {
-                format!("{} has no variable {ours:?}: name its own with --connect THEIRS={ours}", self.name)
-            } else {
-                format!("{} has no variable {own:?}", self.name)
-            }
-        })
+        self.bound().variable(ours)
     }
 
     pub fn inputs(&self) -> impl Iterator<Item = &Port> {
@@ -152,6 +129,7 @@ impl<'a> Wiring<'a> {
         if names.len() != 3 {
             return Err(format!("the three units need distinct model names, not {:?}", units.iter().map(|u| &u.name).collect::<Vec<_>>()));
         }
+        check_hull(lp, &units[Self::index(Role::Plant)].bound())?;
         let w = Wiring { lp, sc, units, d };
         w.wires()?;
         w.starts()?;
@@ -162,22 +140,12 @@ impl<'a> Wiring<'a> {
         ROLES.iter().position(|&r| r == role).unwrap_or_default()
     }
 
-    /// The loop's connections in the FMUs' names, each from an output to an input of the same type.
+    /// The loop's connections in the FMUs' names, each from an output to an input of the same
+    /// type ([`Loop::wires`]).
     pub fn wires(&self) -> Result<Vec<Wire>, String> {
-        let mut out = Vec::new();
-        for c in &self.lp.connections {
-            let (a, b) = (Self::index(c.from.0), Self::index(c.to.0));
-            let (from, to) = (self.units[a].variable(&c.from.1)?, self.units[b].variable(&c.to.1)?);
-            let what = format!("{}.{} -> {}.{}", self.units[a].name, from.name, self.units[b].name, to.name);
-            if from.causality != Causality::Output || to.causality != Causality::Input {
-                return Err(format!("{what} must go from an output to an input"));
-            }
-            if from.ty != to.ty {
-                return Err(format!("{what} connects a {} to a {}", from.ty.name(), to.ty.name()));
-            }
-            out.push(((a, from.name.clone()), (b, to.name.clone())));
-        }
-        Ok(out)
+        let wires = self.lp.wires(&self.units.each_ref().map(Unit::bound))?;
+        let ends = self.lp.connections.iter().zip(wires);
+        Ok(ends.map(|(c, (from, to))| ((Self::index(c.from.0), from.name.clone()), (Self::index(c.to.0), to.name.clone()))).collect())
     }
 
     /// The FMU inputs no connection feeds (UuvPlant's extra disturbance F_x, F_y, M_z, ...).
@@ -211,5 +179,28 @@ impl<'a> Wiring<'a> {
             }
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Rust master refuses these too: the checks are the library's ([`check_hull`]).
+    #[test]
+    fn a_hulls_map_names_only_variables_that_exist_each_once() {
+        let d = Declaration::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("..")).unwrap();
+        let sc = d.scenario("practical").unwrap();
+        let plant = Unit::ours(Fmu::by_name("UuvPlant").unwrap(), Path::new("dist"));
+        let hull = |pairs: &[&str]| Unit {
+            name: "MyHull".into(),
+            names: pairs.iter().map(|p| uuv_fmi::system::connect(p).unwrap()).collect(),
+            ..plant.clone()
+        };
+        let refused = |pairs: &[&str]| Wiring::new(&d, sc, Path::new("dist"), Some(hull(pairs))).err();
+        assert_eq!(refused(&["NOSUCH=x2"]).as_deref(), Some(r#"MyHull has no variable "NOSUCH" (--connect NOSUCH=x2)"#));
+        assert_eq!(refused(&["x=NOSUCH"]).as_deref(), Some(r#"--connect x=NOSUCH: UuvPlant has no variable "NOSUCH" for the hull's "x" to stand for"#));
+        assert_eq!(refused(&["x=x", "y=x"]).as_deref(), Some(r#"--connect x=x and --connect y=x: two of MyHull's variables for UuvPlant's "x""#));
+        assert_eq!(refused(&["x=x", "y=y", "scale=scale"]), None);
     }
 }
