@@ -42,7 +42,7 @@ use nalgebra::{Vector2, Vector3};
 use uuv_fmi::controller::practical::{Practical, PracticalState, Sample};
 use uuv_fmi::controller::NominalModel;
 use uuv_fmi::cosim::linked::Linked;
-use uuv_fmi::cosim::master::{self, ClosedLoop, Run, Setup, CONTROLLER, PLANT, TARGET};
+use uuv_fmi::cosim::master::{ClosedLoop, Run, Setup, CONTROLLER, PLANT, TARGET};
 use uuv_fmi::fmu::{Model, Values};
 use uuv_fmi::models::{uuv_follow_controller, MotherSubmarine, UuvController, UuvFollowController, UuvPlant};
 use uuv_fmi::system::{Declaration, ROLES};
@@ -107,7 +107,7 @@ fn setup(o: &Options, seed: i32, extra: &[(usize, String, String)]) -> Result<(S
         s.step = h;
     }
     let stop = o.stop.unwrap_or(d.scenario(&o.scenario)?.stop_time);
-    let n = master::steps(stop, s.step).ok_or_else(|| format!("--stop {stop} is not a multiple of --step {}", s.step))?;
+    let n = uuv_fmi::grid::steps(stop, s.step)?;
     s.diverge_at = Some(DIVERGE_AT);
     Ok((s, n))
 }

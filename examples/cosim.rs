@@ -18,12 +18,18 @@
 //! declared one (Real, Integer, Boolean `true`/`false`); a `--set` of a name the scenario sets
 //! replaces its value in place, as a Python dict update would. `--plant PATH` puts a hull FMU
 //! of one's own in UuvPlant's place; each `--connect THEIRS=OURS` names one of its variables
-//! that the loop knows as UuvPlant's OURS (`--connect north=x --connect surgeForce=tau_u`);
+//! that the loop knows as UuvPlant's OURS (`--connect north=x --connect surgeForce=tau_u`), split
+//! at its last `=`, the map and the wiring checked as fmu-build checks them;
 //! docs/using-your-own-hull.md.
+//!
+//! The grid: `--stop` and `--step` (default: the scenario's) finite and positive, the stop time a
+//! whole multiple of the step, at most 10^7 steps (`uuv_fmi::grid`, the rule of every master,
+//! docs/closed-loop.md, "A run's grid"); every other number of the command line finite and in
+//! range, checked before the run.
 //!
 //! At the end: one line with the wall time of the loop alone (k = 0..N, without loading and
 //! initialisation), steps per second, the real-time factor, the final UUV-submarine distance
-//! and its RMS over 100-300 s. `--profile` adds the time spent in each FMU's calls (fmi2DoStep, and
+//! and its RMS over 100-300 s (or that the window holds no communication point). `--profile` adds the time spent in each FMU's calls (fmi2DoStep, and
 //! get/set: the controller's fmi2GetReal evaluates its law, which has direct feed-through).
 //! Errors: a message naming the FMU, the call and the time, exit code 1.
 //!
@@ -40,8 +46,9 @@
 //! 30 s); a column the run does not record is an error. A run that fails after initialisation (fmi2Discard or
 //! fmi2Error from a doStep, a non-finite value, or with `--diverge-at D` a distance above D m)
 //! is then a result, `{"diverged": true, "t": .., "reason": ..}` with exit code 0, never
-//! numbers; errors before the loop still exit with code 1. Without `--csv` such a run keeps no
-//! rows and reads only the outputs its metrics use and the loop feeds on: the same line, for less.
+//! numbers; errors before the loop still exit with code 1. No run keeps its rows (the CSV is
+//! written as they come, its header quoted as RFC 4180 has it); without `--csv` a `--metrics` run
+//! reads only the outputs its metrics use and the loop feeds on: the same line, for less.
 //!
 //! `--batch FILE|-` (for examples/robustness.py: many draws per process) runs one run per line
 //! of FILE, or of standard input for `-`: each line a JSON list of the arguments that run adds to
@@ -73,7 +80,7 @@ fn main() -> ExitCode {
         match &o.batch {
             Some(source) => batch::run(&args, options, batch::open(source)?, &mut out, &mut log).map(|failed| failed == 0),
             None => {
-                let line = cli::run(&o, &mut Fmus::default(), &mut Vec::new(), &mut log, "cosim: ")?;
+                let line = cli::run(&o, &mut Fmus::default(), &mut log, "cosim: ")?;
                 writeln!(out, "{line}").map_err(|e| format!("standard output: {e}"))?;
                 Ok(true)
             }

@@ -55,13 +55,13 @@ where
     if let Some(csv) = &common.csv {
         return Err(format!("--csv {} on the common command line of the batch: every run would write it; give each line its own", csv.display()));
     }
-    let (mut fmus, mut rows, mut failed) = (Fmus::default(), Vec::new(), 0);
+    let (mut fmus, mut failed) = (Fmus::default(), 0);
     for (i, line) in input.lines().enumerate() {
         let line = line.map_err(|e| format!("--batch {source}: line {}: {e}", i + 1))?;
         let prefix = format!("cosim: run {}: ", i + 1);
         let result = parse_line(&line).and_then(|extra| {
             let o = options(&[args, &extra[..]].concat())?;
-            cli::run(&o, &mut fmus, &mut rows, log, &prefix)
+            cli::run(&o, &mut fmus, log, &prefix)
         });
         let text = match result {
             Ok(text) => text,
@@ -125,17 +125,20 @@ mod tests {
     fn a_failed_run_is_a_line_and_the_batch_goes_on() {
         let d = Declaration::repository().expect("examples/scenarios.json");
         let parse = |a: &[String]| Options::parse(a, &d, PathBuf::from("/nonexistent"));
-        let common = args(&["--quiet", "--metrics", "--stop", "1", "--batch", "-"]);
-        let input = "[\"--stop\", \"x\"]\nnot json\n[\"--set\", \"rudder.x=1\"]\n[]\n";
+        let common = args(&["--quiet", "--metrics", "--stop", "1", "--rms-window", "0,1", "--batch", "-"]);
+        let input = "[\"--stop\", \"x\"]\nnot json\n[\"--set\", \"rudder.x=1\"]\n[]\n[\"--stop\", \"1e308\"]\n[\"--diverge-at\", \"NaN\"]\n[]\n";
         let (mut out, mut log) = (Vec::new(), Vec::new());
-        assert_eq!(run(&common, parse, input.as_bytes(), &mut out, &mut log), Ok(4));
+        assert_eq!(run(&common, parse, input.as_bytes(), &mut out, &mut log), Ok(7));
         let out = String::from_utf8(out).unwrap();
         let lines: Vec<&str> = out.lines().collect();
-        assert_eq!(lines.len(), 4, "one line per run, in order: {out}");
+        assert_eq!(lines.len(), 7, "one line per run, in order: {out}");
         assert_eq!(lines[0], r#"{"failed":true,"run":1,"error":"--stop: \"x\" is not a number"}"#);
         assert!(lines[1].starts_with(r#"{"failed":true,"run":2,"error":"not a JSON list"#));
         assert!(lines[2].contains(r#""run":3"#) && lines[2].contains("the unit is one of target, plant, controller"));
         assert!(lines[3].contains(r#""run":4"#) && lines[3].contains("MotherSubmarine.fmu is missing"), "{}", lines[3]);
+        assert_eq!(lines[4], r#"{"failed":true,"run":5,"error":"stop time 1e308 s at step 0.01 s: more than the 10000000 steps a run may have"}"#);
+        assert_eq!(lines[5], r#"{"failed":true,"run":6,"error":"--diverge-at NaN: must be finite and positive"}"#);
+        assert!(lines[6].contains(r#""run":7"#) && lines[6].contains("MotherSubmarine.fmu is missing"), "the batch goes on: {}", lines[6]);
         let log = String::from_utf8(log).unwrap();
         assert!(log.starts_with("cosim: run 1: --stop: \"x\" is not a number\ncosim: run 2: not a JSON list"), "{log}");
     }

@@ -6,8 +6,10 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use super::master::{self, Fmus, Record, Run, Setup};
-use super::metrics::{self, Diverged, Measure, Settings};
+use super::csv::CsvFile;
+use super::master::{self, Fmus, Record, Run, Setup, Sink};
+use super::metrics::{self, Diverged, DistanceSummary, Measure, Settings};
+use crate::grid::{self, MAX_STEPS};
 use crate::system::{Declaration, ROLES};
 
 pub const USAGE: &str = "usage: cosim [--scenario NAME] [--loop NAME] [--set target|plant|controller.NAME=VALUE]... \
@@ -24,6 +26,8 @@ pub struct Options {
     /// A plant FMU of one's own, in UuvPlant's place.
     pub plant: Option<PathBuf>,
     pub stop: f64,
+    /// The number of steps of `setup.step` to `stop` ([`grid::steps`]).
+    pub n_steps: usize,
     pub setup: Setup,
     pub csv: Option<PathBuf>,
     pub quiet: bool,
@@ -41,6 +45,7 @@ impl Options {
             dist,
             plant: None,
             stop: 300.0,
+            n_steps: 0,
             setup: Setup::new(0.01, declaration.loops.get("paper").cloned().ok_or("examples/scenarios.json has no loop paper")?),
             csv: None,
             quiet: false,
@@ -76,22 +81,20 @@ impl Options {
                 "--profile" => profile = true,
                 "--metrics" => metrics = true,
                 "--batch" => o.batch = Some(value("--batch")?),
-                "--diverge-at" => diverge_at = Some(number("--diverge-at", value("--diverge-at")?)?),
+                "--diverge-at" => diverge_at = Some(positive("--diverge-at", number("--diverge-at", value("--diverge-at")?)?)?),
                 "--rms-window" => {
                     let text = value("--rms-window")?;
                     let (a, b) = text.split_once(',').ok_or_else(|| format!("--rms-window {text:?}: expected A,B (s)"))?;
                     rms_window = (number("--rms-window", a.to_string())?, number("--rms-window", b.to_string())?);
+                    if !(rms_window.0.is_finite() && rms_window.1.is_finite()) {
+                        return Err(format!("--rms-window {text:?}: A and B must be finite"));
+                    }
                     if !(rms_window.0 <= rms_window.1) {
                         return Err(format!("--rms-window {text:?}: A must not exceed B"));
                     }
                 }
-                "--tau-r-limit" => tau_r_limit = Some(number("--tau-r-limit", value("--tau-r-limit")?)?),
-                "--envelope-bin" => {
-                    envelope_bin = number("--envelope-bin", value("--envelope-bin")?)?;
-                    if !(envelope_bin > 0.0 && envelope_bin.is_finite()) {
-                        return Err(format!("--envelope-bin {envelope_bin}: must be positive"));
-                    }
-                }
+                "--tau-r-limit" => tau_r_limit = Some(positive("--tau-r-limit", number("--tau-r-limit", value("--tau-r-limit")?)?)?),
+                "--envelope-bin" => envelope_bin = positive("--envelope-bin", number("--envelope-bin", value("--envelope-bin")?)?)?,
                 "--rms-distance" => {
                     let text = value("--rms-distance")?;
                     let (x, y) = text
@@ -102,7 +105,8 @@ impl Options {
                 }
                 "--max-abs-after" => {
                     let text = value("--max-abs-after")?;
-                    let (col, after) = text.split_once(',').filter(|(c, _)| !c.is_empty()).ok_or_else(|| format!("--max-abs-after {text:?}: expected COL,T (e.g. r,30)"))?;
+                    // At the last comma: a time never holds one, a column's name may.
+                    let (col, after) = text.rsplit_once(',').filter(|(c, _)| !c.is_empty()).ok_or_else(|| format!("--max-abs-after {text:?}: expected COL,T (e.g. r,30)"))?;
                     max_abs_after.push((col.to_string(), number("--max-abs-after", after.to_string())?));
                 }
                 other => return Err(format!("unknown option {other:?}\n{USAGE}")),
@@ -124,14 +128,17 @@ impl Options {
         if let Some(h) = step {
             o.setup.step = h;
         }
+        o.n_steps = grid::steps(o.stop, o.setup.step)?;
+        if let Some(m) = &o.metrics {
+            o.check_metrics(m)?;
+        }
         (o.setup.profile, o.setup.diverge_at) = (profile, diverge_at);
         o.setup.only = o.measured_only().map(Settings::columns);
         if !connect.is_empty() && o.plant.is_none() {
             return Err("--connect names the variables of a --plant of one's own".into());
         }
         for pair in connect {
-            let (theirs, ours) = pair.split_once('=').filter(|(t, o)| !t.is_empty() && !o.is_empty()).ok_or_else(|| format!("--connect {pair:?}: expected THEIRS=OURS (e.g. north=x)"))?;
-            o.setup.plant_names.push((ours.to_string(), theirs.to_string()));
+            o.setup.plant_names.push(crate::system::connect(&pair)?);
         }
         for set in sets {
             let (target, v) = set.split_once('=').ok_or_else(|| format!("--set {set:?}: expected UNIT.NAME=VALUE"))?;
@@ -146,7 +153,34 @@ impl Options {
     }
 }
 
+/// `x` of option `name` if it is finite and positive.
+fn positive(name: &str, x: f64) -> Result<f64, String> {
+    if x.is_finite() && x > 0.0 {
+        Ok(x)
+    } else {
+        Err(format!("{name} {x:?}: must be finite and positive"))
+    }
+}
+
 impl Options {
+    /// The options of `--metrics` against the grid: a window that holds a communication point,
+    /// an envelope of at most [`MAX_STEPS`] bins, the times of `--max-abs-after` within the run.
+    fn check_metrics(&self, m: &Settings) -> Result<(), String> {
+        if !grid::holds_a_point(self.n_steps, self.setup.step, m.rms_window) {
+            return Err(format!("{} (the run: 0 to {:?} s at h = {:?} s)", metrics::empty_window(m.rms_window), self.stop, self.setup.step));
+        }
+        let bin = m.envelope_bin;
+        if !((self.stop / bin).ceil() <= MAX_STEPS as f64) {
+            return Err(format!("--envelope-bin {bin:?}: {:?} s in bins of {bin:?} s is more than the {MAX_STEPS} bins an envelope may have", self.stop));
+        }
+        for (col, after) in &m.max_abs_after {
+            if !(*after >= 0.0 && *after <= self.stop) {
+                return Err(format!("--max-abs-after {col},{after:?}: T must be within the run, 0 to {:?} s", self.stop));
+            }
+        }
+        Ok(())
+    }
+
     /// `--metrics` without `--csv`: the run needs no row but for its metrics, which it then
     /// takes as the rows come, recording and reading only what they use ([`Setup::only`]).
     pub fn measured_only(&self) -> Option<&Settings> {
@@ -155,13 +189,20 @@ impl Options {
 }
 
 /// The line a run without `--metrics` prints: the loop's wall time, the final distance and its
-/// RMS over 100-300 s; with `--profile`, a second line with the time in each FMU's calls.
-fn summary(run: &Run, o: &Options) -> Result<String, String> {
-    let (final_d, rms) = metrics::distance_summary(run, SUMMARY_WINDOW)?;
+/// RMS over 100-300 s (or that the window holds no communication point, as `--metrics` would
+/// say of it); with `--profile`, a second line with the time in each FMU's calls.
+fn summary(run: &Run, o: &Options, distance: &DistanceSummary) -> Result<String, String> {
+    let (final_d, rms) = distance.finish();
+    let final_d = final_d.ok_or("the run recorded no row")?;
+    let (a, b) = SUMMARY_WINDOW;
+    let rms = match rms {
+        Some(rms) => format!(" {rms:.4} m"),
+        None => ": none, the window holds no communication point".to_string(),
+    };
     let wall = run.loop_time.as_secs_f64();
     let mut line = format!(
         "cosim: {} s at h = {} s, {} steps in {:.1} ms wall (loop only): {:.0} steps/s, {:.0}x real time; \
-         final distance {:.4} m, RMS distance 100-300 s {:.4} m",
+         final distance {:.4} m, RMS distance {a}-{b} s{rms}",
         o.stop,
         o.setup.step,
         run.n_steps,
@@ -169,7 +210,6 @@ fn summary(run: &Run, o: &Options) -> Result<String, String> {
         run.n_steps as f64 / wall,
         o.stop / wall,
         final_d,
-        rms
     );
     if let Some(spent) = run.spent {
         let ms = |d: Duration| d.as_secs_f64() * 1e3;
@@ -182,12 +222,48 @@ fn summary(run: &Run, o: &Options) -> Result<String, String> {
     Ok(line)
 }
 
-/// One run of `o` on the FMUs of `fmus` (each loaded on first use), its rows in `rows` (a
-/// buffer a batch hands from run to run) unless only its `--metrics` are asked for
-/// ([`Options::measured_only`]); what it prints on standard output: the `--metrics` JSON line
-/// or the summary. What it says besides (the FMUs and overrides, the FMUs' log) goes
-/// to `log`, each line after `prefix`. An error is the message a run on its own exits with.
-pub fn run(o: &Options, fmus: &mut Fmus, rows: &mut Vec<f64>, log: &mut dyn Write, prefix: &str) -> Result<String, String> {
+/// What a run does with each row as the loop records it, keeping none: its CSV, its metrics,
+/// or the figures of its summary line.
+struct Taken {
+    csv: Option<CsvFile>,
+    measure: Option<Measure>,
+    summary: Option<DistanceSummary>,
+}
+
+impl Sink for Taken {
+    fn columns(&mut self, columns: &[String]) -> Result<(), String> {
+        if let Some(csv) = self.csv.as_mut() {
+            csv.columns(columns)?;
+        }
+        if let Some(measure) = self.measure.as_mut() {
+            measure.columns(columns)?;
+        }
+        if let Some(summary) = self.summary.as_mut() {
+            summary.columns(columns)?;
+        }
+        Ok(())
+    }
+
+    fn row(&mut self, row: &[f64]) {
+        if let Some(csv) = self.csv.as_mut() {
+            csv.row(row);
+        }
+        if let Some(measure) = self.measure.as_mut() {
+            measure.row(row);
+        }
+        if let Some(summary) = self.summary.as_mut() {
+            summary.row(row);
+        }
+    }
+}
+
+/// One run of `o` on the FMUs of `fmus` (each loaded on first use); what it prints on standard
+/// output: the `--metrics` JSON line or the summary. It keeps no row: each goes to its CSV, its
+/// metrics or its summary as the loop records it, and without `--csv` a `--metrics` run reads
+/// only what they use ([`Options::measured_only`]). What it says besides (the FMUs and
+/// overrides, the FMUs' log) goes to `log`, each line after `prefix`. An error is the message a
+/// run on its own exits with.
+pub fn run(o: &Options, fmus: &mut Fmus, log: &mut dyn Write, prefix: &str) -> Result<String, String> {
     let paths = o.setup.fmu_paths(&o.dist, o.plant.as_deref());
     if !o.quiet {
         for ((role, path), overrides) in ROLES.iter().zip(&paths).zip(&o.setup.overrides) {
@@ -195,13 +271,13 @@ pub fn run(o: &Options, fmus: &mut Fmus, rows: &mut Vec<f64>, log: &mut dyn Writ
             let _ = writeln!(log, "{prefix}{} {}: {}", role.name(), path.display(), if set.is_empty() { "defaults".into() } else { set.join(" ") });
         }
     }
-    let n_steps = master::steps(o.stop, o.setup.step).ok_or_else(|| format!("--stop {} is not a positive multiple of --step {}", o.stop, o.setup.step))?;
-    let mut streamed = o.measured_only().map(Measure::new);
-    let record = match streamed.as_mut() {
-        Some(measure) => Record::Each(measure),
-        None => Record::Rows(std::mem::take(rows)),
+    let loaded = fmus.get(&paths)?;
+    let mut taken = Taken {
+        csv: o.csv.as_deref().map(CsvFile::create).transpose()?,
+        measure: o.metrics.as_ref().map(Measure::new),
+        summary: o.metrics.is_none().then(|| DistanceSummary::new(SUMMARY_WINDOW)),
     };
-    let mut run = master::run_on(&fmus.get(&paths)?, n_steps, &o.setup, record)?;
+    let run = master::run_on(&loaded, o.n_steps, &o.setup, Record::Each(&mut taken))?;
     // Without --metrics, a failure in the loop is an error like any other.
     if let (None, Some((_, message))) = (&o.metrics, &run.diverged) {
         return Err(message.clone());
@@ -211,31 +287,78 @@ pub fn run(o: &Options, fmus: &mut Fmus, rows: &mut Vec<f64>, log: &mut dyn Writ
             let _ = writeln!(log, "{prefix}{w}");
         }
     }
-    if let Some(path) = o.csv.as_ref().filter(|_| run.diverged.is_none()) {
-        run.write_csv(path)?;
+    // A diverged run leaves no CSV.
+    if let Some(csv) = taken.csv.take().filter(|_| run.diverged.is_none()) {
+        csv.commit()?;
     }
-    let line = match (&o.metrics, &run.diverged) {
-        (Some(_), Some((t, reason))) => metrics::json_line(&Diverged { diverged: true, t: *t, reason: reason.clone() })?,
-        (Some(m), None) => metrics::json_line(&match streamed {
-            Some(measure) => measure.finish(run.loop_time)?,
-            None => metrics::measure(&run, m)?,
-        })?,
-        (None, _) => summary(&run, o)?,
-    };
-    if !run.rows.is_empty() {
-        *rows = std::mem::take(&mut run.rows);
+    match (taken.measure, &run.diverged, &taken.summary) {
+        (Some(_), Some((t, reason)), _) => metrics::json_line(&Diverged { diverged: true, t: *t, reason: reason.clone() }),
+        (Some(measure), None, _) => metrics::json_line(&measure.finish(run.loop_time)?),
+        (None, _, Some(distance)) => summary(&run, o, distance),
+        (None, _, None) => Err("a run without --metrics has its summary".into()),
     }
-    Ok(line)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn parse(a: &[&str]) -> Result<Options, String> {
+        let d = Declaration::repository().expect("examples/scenarios.json");
+        Options::parse(&a.iter().map(|s| s.to_string()).collect::<Vec<_>>(), &d, PathBuf::from("dist"))
+    }
+
+    #[test]
+    fn every_numeric_option_is_finite_and_in_range() {
+        let too_many = |stop: &str, step: &str| format!("stop time {stop} s at step {step} s: more than the 10000000 steps a run may have");
+        let refused: [(&[&str], String); 22] = [
+            (&["--stop", "1e308"], too_many("1e308", "0.01")),
+            (&["--stop", "1e15"], too_many("1000000000000000.0", "0.01")),
+            (&["--stop", "1e7"], too_many("10000000.0", "0.01")),
+            (&["--metrics", "--stop", "1e300", "--step", "1"], too_many("1e300", "1.0")),
+            (&["--step", "1e-300"], too_many("300.0", "1e-300")),
+            (&["--step", "0"], "step 0.0 s: must be finite and positive".into()),
+            (&["--step", "-0.01"], "step -0.01 s: must be finite and positive".into()),
+            (&["--step", "NaN"], "step NaN s: must be finite and positive".into()),
+            (&["--stop", "inf"], "stop time inf s: must be finite and positive".into()),
+            (&["--stop", "1.005"], "stop time 1.005 s: not a whole multiple of the step 0.01 s".into()),
+            (&["--scenario", "paper", "--step", "0.007"], "stop time 300.0 s: not a whole multiple of the step 0.007 s".into()),
+            (&["--diverge-at", "NaN"], "--diverge-at NaN: must be finite and positive".into()),
+            (&["--diverge-at", "0"], "--diverge-at 0.0: must be finite and positive".into()),
+            (&["--metrics", "--tau-r-limit", "inf"], "--tau-r-limit inf: must be finite and positive".into()),
+            (&["--metrics", "--envelope-bin", "nan"], "--envelope-bin NaN: must be finite and positive".into()),
+            (
+                &["--metrics", "--envelope-bin", "1e-300"],
+                "--envelope-bin 1e-300: 300.0 s in bins of 1e-300 s is more than the 10000000 bins an envelope may have".into(),
+            ),
+            (&["--metrics", "--rms-window", "NaN,300"], "--rms-window \"NaN,300\": A and B must be finite".into()),
+            (&["--metrics", "--rms-window", "0,inf"], "--rms-window \"0,inf\": A and B must be finite".into()),
+            (&["--metrics", "--stop", "1"], "--rms-window 100,300 holds no communication point (the run: 0 to 1.0 s at h = 0.01 s)".into()),
+            (&["--metrics", "--rms-window", "0.001,0.009"], "--rms-window 0.001,0.009 holds no communication point (the run: 0 to 300.0 s at h = 0.01 s)".into()),
+            (&["--metrics", "--max-abs-after", "r,400"], "--max-abs-after r,400.0: T must be within the run, 0 to 300.0 s".into()),
+            (&["--metrics", "--max-abs-after", "r,NaN"], "--max-abs-after r,NaN: T must be within the run, 0 to 300.0 s".into()),
+        ];
+        for (args, message) in refused {
+            assert_eq!(parse(args).err(), Some(message), "{args:?}");
+        }
+        assert_eq!(parse(&["--stop", "1e5"]).map(|o| o.n_steps), Ok(10_000_000), "the maximum is a run");
+        assert_eq!(parse(&["--scenario", "practical_1ms"]).map(|o| o.n_steps), Ok(300_000));
+        assert!(parse(&["--metrics", "--stop", "1", "--rms-window", "0,1", "--max-abs-after", "r,1", "--envelope-bin", "0.5"]).is_ok());
+        assert!(parse(&["--stop", "1"]).is_ok(), "the summary says that its window is empty");
+    }
+
+    #[test]
+    fn a_hull_name_is_split_at_the_last_equals_sign() {
+        let o = parse(&["--plant", "hull.fmu", "--connect", "a=b=x", "--connect", "north=y"]).unwrap();
+        assert_eq!(o.setup.plant_names, [("x", "a=b"), ("y", "north")].map(|(a, b)| (a.to_string(), b.to_string())));
+        for bad in ["north=", "=x", "north", "a=b="] {
+            assert_eq!(parse(&["--plant", "hull.fmu", "--connect", bad]).err(), Some(format!("--connect {bad:?}: expected THEIRS=OURS (e.g. north=x)")));
+        }
+    }
+
     #[test]
     fn metrics_alone_record_only_what_they_read() {
-        let d = Declaration::repository().expect("examples/scenarios.json");
-        let parse = |a: &[&str]| Options::parse(&a.iter().map(|s| s.to_string()).collect::<Vec<_>>(), &d, PathBuf::from("dist")).unwrap();
+        let parse = |a: &[&str]| parse(a).unwrap();
         let o = parse(&["--scenario", "practical", "--metrics", "--rms-distance", "x_t,y_t", "--max-abs-after", "r,30"]);
         assert_eq!(o.setup.only, Some(["x", "y", "x_r", "y_r", "tau_u", "tau_r", "x_t", "y_t", "r"].map(String::from).to_vec()));
         assert_eq!(parse(&["--metrics", "--csv", "out/a.csv"]).setup.only, None, "a CSV has every column");

@@ -15,9 +15,9 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use crate::fmi2::types::Fmi2ValueReference;
-use crate::fmu::Causality;
+use crate::fmu::{Causality, VarType};
 use crate::importer::{Fmu, ImportError, ModelDescription, Start};
-use crate::system::{Role, ROLES};
+use crate::system::{self, Bound, Role, ROLES};
 
 pub use super::setup::Setup;
 pub use super::slave::{Instantiate, Slave};
@@ -54,7 +54,7 @@ impl<S: Slave> Unit<S> {
 
     /// The FMU's own name of the loop's variable `name`.
     fn own<'a>(&'a self, name: &'a str) -> &'a str {
-        self.names.iter().find(|(ours, _)| ours == name).map_or(name, |(_, theirs)| theirs.as_str())
+        system::own(&self.names, name)
     }
 
     fn has(&self, name: &str) -> bool {
@@ -69,6 +69,8 @@ impl<S: Slave> Unit<S> {
                 let v = md.variable(self.own(n.as_ref())).map_err(|e| format!("{}: {e}", self.label))?;
                 match causality {
                     Some(c) if v.causality != c => Err(format!("{}: {} is not an {c:?}", self.label, n.as_ref())),
+                    // Every value the loop reads or sets goes through fmi2GetReal and fmi2SetReal.
+                    _ if v.ty != VarType::Real => Err(format!("{}: {} is {}, not Real", self.label, n.as_ref(), v.ty.name())),
                     _ => Ok(v.value_reference),
                 }
             })
@@ -101,7 +103,11 @@ impl<S: Slave> Unit<S> {
                 .map_err(|_| format!("{} ({}) has no variable {name:?} (--set or --scenario)", self.label, md.model_name))?;
             let vr = [v.value_reference];
             let value = Start::parse(v.ty, text)
-                .filter(|s| !matches!(s, Start::Boolean(_)) || text == "true" || text == "false")
+                .filter(|s| match s {
+                    Start::Boolean(_) => text == "true" || text == "false",
+                    Start::Real(x) => x.is_finite(),
+                    Start::Integer(_) => true,
+                })
                 .ok_or_else(|| format!("{}.{name} is {}, and {text:?} is not one", self.label, v.ty.name()))?;
             let what = format!("fmi2Set{}({name})", v.ty.name());
             let result = match value {
@@ -183,6 +189,22 @@ fn has_feedthrough(md: &ModelDescription) -> bool {
     md.variables.iter().any(|v| v.causality == Causality::Output && v.depends_on_inputs)
 }
 
+/// The checks of fmu-build's system files, before anything is instantiated: a hull's name map
+/// ([`system::check_hull`]) and each connection from an output to an input of its type
+/// ([`system::Loop::wires`]).
+fn check_wiring<F: Instantiate>(fmus: &[F; 3], setup: &Setup, labels: &[String; 3]) -> Result<(), String> {
+    let ports = fmus.each_ref().map(|f| {
+        f.description().variables.iter().map(|v| system::Port { name: v.name.clone(), ty: v.ty, causality: v.causality }).collect::<Vec<_>>()
+    });
+    let bound: [Bound; 3] = std::array::from_fn(|i| Bound {
+        name: &labels[i],
+        ports: &ports[i],
+        names: if i == PLANT { &setup.plant_names } else { &[] },
+    });
+    system::check_hull(&setup.lp, &bound[PLANT])?;
+    setup.lp.wires(&bound).map(|_| ())
+}
+
 impl<S: Slave> ClosedLoop<S> {
     /// Instantiates the three units from `fmus` ([`ROLES`]' order) and initialises them (docs/closed-loop.md):
     /// instantiate, setup and enter on each; the overrides; the inputs of the units with direct
@@ -190,9 +212,13 @@ impl<S: Slave> ClosedLoop<S> {
     pub fn initialise<F: Instantiate<Slave = S>>(fmus: &[F; 3], setup: &Setup) -> Result<ClosedLoop<S>, String> {
         let lp = &setup.lp;
         let start = 0.0f64;
+        let labels = ROLES.map(|role| match role {
+            Role::Plant if !setup.plant_names.is_empty() => fmus[PLANT].description().model_name.clone(),
+            _ => lp.unit(role).to_string(),
+        });
+        check_wiring(fmus, setup, &labels)?;
         let mut units: Vec<Unit<S>> = Vec::with_capacity(3);
-        for (i, (role, fmu)) in ROLES.iter().zip(fmus).enumerate() {
-            let label = if *role == Role::Plant && !setup.plant_names.is_empty() { fmu.description().model_name.clone() } else { lp.unit(*role).to_string() };
+        for (i, ((role, fmu), label)) in ROLES.iter().zip(fmus).zip(labels).enumerate() {
             let instance = fmu.instantiate(&format!("{label}#{i}")).map_err(|e| format!("{label}: fmi2Instantiate at t = {start} s: {e}"))?;
             let names = if *role == Role::Plant { setup.plant_names.clone() } else { Vec::new() };
             units.push(Unit { label, instance, t: start, initialized: false, names });
@@ -397,13 +423,6 @@ impl<S: Slave> ClosedLoop<S> {
     }
 }
 
-/// The number of steps N of a grid with N h = `stop`, if there is one.
-pub fn steps(stop: f64, step: f64) -> Option<usize> {
-    let n = (stop / step).round_ties_even();
-    let on_grid = step > 0.0 && step.is_finite() && n >= 1.0 && (n * step - stop).abs() <= 1e-9 * (n * step).abs().max(stop.abs());
-    on_grid.then_some(n as usize)
-}
-
 /// What a run gives: the rows, their column names, the loop's wall time and per-FMU call times.
 pub struct Run {
     pub columns: Vec<String>,
@@ -430,25 +449,14 @@ impl Run {
         self.rows.chunks_exact(self.columns.len())
     }
 
-    /// The rows as CSV, a header line of the column names, every value in Rust's shortest
-    /// round-trip form (so that a reader gets the very same numbers).
+    /// The rows as CSV ([`super::csv`]).
     pub fn write_csv(&self, path: &Path) -> Result<(), String> {
-        use std::io::Write;
-        let err = |e: std::io::Error| format!("{}: {e}", path.display());
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(err)?;
-        }
-        let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(err)?);
-        writeln!(out, "{}", self.columns.join(",")).map_err(err)?;
+        let mut csv = super::csv::CsvFile::create(path)?;
+        csv.columns(&self.columns)?;
         for row in self.rows() {
-            let mut sep = "";
-            for x in row {
-                write!(out, "{sep}{x:?}").map_err(err)?;
-                sep = ",";
-            }
-            writeln!(out).map_err(err)?;
+            csv.row(row);
         }
-        out.flush().map_err(err)
+        csv.commit()
     }
 }
 
@@ -514,7 +522,10 @@ pub fn run_on<F: Instantiate>(fmus: &[F; 3], n_steps: usize, setup: &Setup, reco
     let width = columns.len();
     let (mut rows, mut sink) = match record {
         Record::Rows(mut rows) => {
-            rows.resize((n_steps + 1) * width, 0.0);
+            let len = n_steps.checked_add(1).and_then(|n| n.checked_mul(width));
+            let len = len.filter(|&len| rows.try_reserve_exact(len.saturating_sub(rows.len())).is_ok());
+            let len = len.ok_or_else(|| format!("{} rows of {width} values: more than this process can hold", n_steps as f64 + 1.0))?;
+            rows.resize(len, 0.0);
             (rows, None)
         }
         Record::Each(sink) => {

@@ -134,14 +134,46 @@ impl Rms {
     }
 }
 
-/// The final UUV-submarine distance and its RMS over `window` (NaN where there are no rows).
-pub fn distance_summary(run: &Run, (a, b): (f64, f64)) -> Result<(f64, f64), String> {
-    let c = Columns::of(&run.columns)?;
-    let mut rms = Rms::default();
-    for r in run.rows().filter(|r| r[c.t] >= a && r[c.t] <= b) {
-        rms.add(c.distance(r));
+/// The final UUV-submarine distance and its RMS over a window, taken as the rows come: what
+/// the summary line of a run without `--metrics` says.
+pub struct DistanceSummary {
+    window: (f64, f64),
+    c: Columns,
+    rms: Rms,
+    final_distance: Option<f64>,
+}
+
+impl DistanceSummary {
+    pub fn new(window: (f64, f64)) -> DistanceSummary {
+        DistanceSummary { window, c: Columns::default(), rms: Rms::default(), final_distance: None }
     }
-    Ok((run.rows().last().map_or(f64::NAN, |r| c.distance(r)), rms.value().unwrap_or(f64::NAN)))
+
+    /// The final distance (None without a row) and the RMS over the window (None when it holds
+    /// no communication point).
+    pub fn finish(&self) -> (Option<f64>, Option<f64>) {
+        (self.final_distance, self.rms.value())
+    }
+}
+
+impl Sink for DistanceSummary {
+    fn columns(&mut self, columns: &[String]) -> Result<(), String> {
+        self.c = Columns::of(columns)?;
+        Ok(())
+    }
+
+    fn row(&mut self, r: &[f64]) {
+        let d = self.c.distance(r);
+        if r[self.c.t] >= self.window.0 && r[self.c.t] <= self.window.1 {
+            self.rms.add(d);
+        }
+        self.final_distance = Some(d);
+    }
+}
+
+/// The message of an RMS window without a communication point, the same for `--metrics` and
+/// the summary line.
+pub fn empty_window((a, b): (f64, f64)) -> String {
+    format!("--rms-window {a},{b} holds no communication point")
 }
 
 /// The metrics of a run that completed, from its recorded rows ([`Measure`] over them).
@@ -201,7 +233,7 @@ impl Measure {
     pub fn finish(self, loop_time: std::time::Duration) -> Result<Metrics, String> {
         let m = self.m;
         let (a, b) = m.rms_window;
-        let rms = self.rms.value().ok_or_else(|| format!("--rms-window {a},{b} holds no communication point"))?;
+        let rms = self.rms.value().ok_or_else(|| empty_window((a, b)))?;
         let n_bins = ((self.last_t / m.envelope_bin).ceil() as usize).max(1);
         let [tau_u, tau_r, distance] = self.envelope.map(|mut e| {
             e.resize(e.len().max(n_bins), 0.0);
@@ -326,7 +358,14 @@ mod tests {
         assert_eq!((m.max_tau_u, m.max_tau_r, m.max_tau_u_after_5, m.max_tau_r_after_5), (7.0, 2.0, 2.0, 2.0));
         assert_eq!((m.at_limit_after_30, m.loop_ms), (Some(0.5), 2.0));
         assert_eq!(m.envelope, Envelope { bin: 50.0, tau_u: vec![7.0, 1.0], tau_r: vec![2.0, 0.5], distance: vec![5.0, 10.0] });
-        assert_eq!(distance_summary(&r, (0.0, 40.0)), Ok((10.0, (12.5f64).sqrt())));
+        let mut summary = DistanceSummary::new((0.0, 40.0));
+        summary.columns(&r.columns).unwrap();
+        r.rows().for_each(|row| summary.row(row));
+        assert_eq!(summary.finish(), (Some(10.0), Some((12.5f64).sqrt())));
+        let mut empty = DistanceSummary::new((100.0, 300.0));
+        empty.columns(&r.columns).unwrap();
+        r.rows().for_each(|row| empty.row(row));
+        assert_eq!(empty.finish(), (Some(10.0), None), "no NaN: the window holds no row");
         assert!(m.rms_distance.is_empty() && m.max_abs_after.is_empty());
         assert!(!json_line(&m).unwrap().contains("rms_distance"), "nothing asked, nothing written");
         let empty = Settings { rms_window: (90.0, 100.0), ..settings.clone() };

@@ -6,13 +6,14 @@
 //!   the models linked into this process; [`setup`]: how it runs a loop; [`slave`]: the calls it
 //!   makes on a unit;
 //! - [`metrics`]: what a run measured (RMS and envelope of the UUV-submarine distance, the
-//!   forces' peaks), as a JSON line;
+//!   forces' peaks), as a JSON line; [`csv`]: every row, as a CSV file;
 //! - [`linked`]: the models as units of the master without an FMU archive (benchmarks, tests);
 //! - [`cli`]: the command line of examples/cosim.rs and what one run prints; [`batch`]: many
 //!   runs in one process, the FMUs loaded once.
 
 pub mod batch;
 pub mod cli;
+pub mod csv;
 pub mod linked;
 pub mod master;
 pub mod metrics;

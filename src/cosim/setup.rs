@@ -15,7 +15,8 @@ pub struct Setup {
     /// Start-value overrides of each unit ([`ROLES`]' order), by name, in the order they are set.
     pub overrides: [Vec<(String, String)>; 3],
     /// A plant of one's own: the name of each of its variables that the loop uses under
-    /// UuvPlant's name (ours, theirs); a name not listed is the same in both.
+    /// UuvPlant's name (ours, theirs); a name not listed is the same in both. Checked
+    /// ([`crate::system::check_hull`]) before anything is instantiated.
     pub plant_names: Vec<(String, String)>,
     /// The loop stops as diverged when the UUV-submarine distance exceeds this (m).
     pub diverge_at: Option<f64>,
