@@ -110,6 +110,50 @@ PLANT_OUTPUTS = ["x", "y", "psi", "u", "v", "r", "tau_d1", "tau_d2", "tau_d3"]
 HULL = ["m", "I_z", "X_udot", "Y_vdot", "N_rdot", "X_u", "X_uu", "Y_v", "Y_vv", "N_r", "N_rr"]
 ROLES = ("target", "plant", "controller")
 
+# A run's grid, as the Rust master has it (src/grid.rs): the most steps a run may have, and how
+# close N step must be to the stop time, relative to the larger of the two.
+MAX_STEPS = 10_000_000
+GRID_TOLERANCE = 1e-9
+
+
+def _number(x) -> str:
+    """`x` as the Rust master writes a number in its messages (Rust's `{:?}`): Python's repr
+    with the exponent's sign and leading zeros dropped, NaN and inf."""
+    x = float(x)
+    if math.isnan(x):
+        return "NaN"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    mantissa, e, exponent = repr(x).partition("e")
+    return f"{mantissa}e{int(exponent)}" if e else mantissa
+
+
+def _seconds(x, what: str) -> float:
+    """`x` as a float, or the grid's message for a value that is none."""
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} {x!r} s: must be finite and positive") from None
+
+
+def grid_steps(stop_time, step) -> int:
+    """The number of steps N of the grid t_k = k step, k = 0..N, that ends at `stop_time`: the
+    step and the stop time finite and positive, the stop time a whole multiple of the step (to
+    GRID_TOLERANCE), N at most MAX_STEPS. Raises ValueError with the Rust master's message
+    otherwise (uuv_fmi::grid::steps)."""
+    h, stop = _seconds(step, "step"), _seconds(stop_time, "stop time")
+    if not (math.isfinite(h) and h > 0):
+        raise ValueError(f"step {_number(h)} s: must be finite and positive")
+    if not (math.isfinite(stop) and stop > 0):
+        raise ValueError(f"stop time {_number(stop)} s: must be finite and positive")
+    ratio = stop / h
+    n = round(ratio) if math.isfinite(ratio) else math.inf
+    if not n <= MAX_STEPS:
+        raise ValueError(f"stop time {_number(stop)} s at step {_number(h)} s: more than the {MAX_STEPS} steps a run may have")
+    if not (n >= 1 and abs(n * h - stop) <= GRID_TOLERANCE * max(n * h, stop)):
+        raise ValueError(f"stop time {_number(stop)} s: not a whole multiple of the step {_number(h)} s")
+    return int(n)
+
 
 class LoopError(RuntimeError):
     """The closed loop could not go on: which FMU, which call, at what time, and why."""
@@ -186,9 +230,10 @@ def load_scenarios(path=DEFAULT_SCENARIOS) -> dict[str, Scenario]:
         if spec.get("loop") not in loops:
             raise ValueError(f"{path}: scenario {name!r} names no loop of {sorted(loops)}")
         sc = Scenario(name=name, **{**spec, "loop": loops[spec["loop"]]})
-        n = round(sc.stop_time / sc.step)
-        if not (sc.step > 0 and n >= 1 and math.isclose(n * sc.step, sc.stop_time, rel_tol=1e-9)):
-            raise ValueError(f"{path}: scenario {name!r}: stop_time {sc.stop_time} is not a multiple of step {sc.step}")
+        try:
+            grid_steps(sc.stop_time, sc.step)
+        except ValueError as e:
+            raise ValueError(f"{path}: scenario {name!r}: {e}") from None
         scenarios[name] = sc
     return scenarios
 
@@ -259,12 +304,18 @@ class Hull:
 
     @staticmethod
     def parse(path, connect: list[str]) -> "Hull":
-        """From the command line: --plant PATH --connect theirs=ours ..."""
+        """From the command line: --plant PATH --connect theirs=ours ..., each split at its last
+        "=" (UuvPlant's names never hold one, a hull's may), each name on either side once."""
         names = {}
         for pair in connect:
-            theirs, sep, ours = pair.partition("=")
+            theirs, sep, ours = pair.rpartition("=")
             if not sep or not theirs or not ours:
                 raise ValueError(f"--connect {pair!r}: expected THEIRS=OURS (e.g. north=x)")
+            if ours in names:
+                raise ValueError(f"--connect {names[ours]}={ours} and --connect {pair}: two of the hull's variables for UuvPlant's {ours!r}")
+            other = next((o for o, t in names.items() if t == theirs), None)
+            if other is not None:
+                raise ValueError(f"--connect {theirs}={other} and --connect {pair}: the hull's {theirs!r} for two of UuvPlant's variables")
             names[ours] = theirs
         return Hull(pathlib.Path(path), names)
 
@@ -465,10 +516,12 @@ def run(scenario: Scenario, dist=DEFAULT_DIST, master: str = "feedthrough", plan
         raise ValueError(f"unknown clock {clock!r} (one of {CLOCKS})")
     dist = pathlib.Path(dist)
     loop = scenario.loop
+    n_steps = grid_steps(scenario.stop_time, scenario.step)
     start, h = 0.0, float(scenario.step)
-    n_steps = round(scenario.stop_time / h)
     if clock == "ns":
         h_ns = round(h * 1e9)
+        if h_ns < 1:
+            raise ValueError(f"step {_number(h)} s: below the 1 ns of clock 'ns'")
 
         def time_at(k):
             return (start * 1e9 + k * h_ns) / 1e9
@@ -677,7 +730,9 @@ def write_csv(res, path):
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     names = list(res)
-    np.savetxt(path, np.column_stack([res[n] for n in names]), delimiter=",", header=",".join(names),
+    # A name with a comma, a quote or a line break quoted as RFC 4180 has it (the Rust master's too).
+    header = ",".join(f'"{n.replace(chr(34), 2 * chr(34))}"' if any(c in n for c in ',"\r\n') else n for n in names)
+    np.savetxt(path, np.column_stack([res[n] for n in names]), delimiter=",", header=header,
                comments="", fmt="%.10g")
 
 
@@ -807,10 +862,21 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.connect and args.plant is None:
         ap.error("--connect names the variables of a --plant of one's own")
-    sc = load_scenarios(args.scenarios)[args.scenario]
-    hull = Hull.parse(args.plant, args.connect) if args.plant is not None else None
+    try:
+        scenarios = load_scenarios(args.scenarios)
+        if args.scenario not in scenarios:
+            ap.error(f"{args.scenarios} has no scenario {args.scenario!r}")
+        sc = scenarios[args.scenario]
+        hull = Hull.parse(args.plant, args.connect) if args.plant is not None else None
+        grid_steps(sc.stop_time, sc.step)
+    except ValueError as e:
+        ap.error(str(e))
     t0 = time.perf_counter()
-    res = run(sc, args.dist, master=args.master, plant=hull, clock=args.clock)
+    try:
+        res = run(sc, args.dist, master=args.master, plant=hull, clock=args.clock)
+    except (LoopError, ValueError) as e:
+        print(f"uuv_loop: {e}", file=sys.stderr)
+        return 1
     if args.csv:
         write_csv(res, args.csv)
     print(f"{sc.name}: {sc.stop_time} s in {time.perf_counter() - t0:.1f} s wall time ({args.master} master)")

@@ -26,6 +26,9 @@ import xml.etree.ElementTree as ET
 import numpy as np
 from tqdm import tqdm
 
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from uuv_loop import grid_steps  # noqa: E402  (the grid's rule, the same in every master)
+
 NS = {"osp": "http://opensimulationplatform.com/MSMI/OSPSystemStructure"}
 LOG_LEVELS = ("trace", "debug", "info", "warning", "error", "fatal")
 
@@ -55,7 +58,7 @@ def run(config, stop_time: float | None = None, log_level: str = "warning", prog
     log_output_level(CosimLogLevel[log_level.upper()])
     step, end = grid(config)
     stop_time = end if stop_time is None else stop_time
-    n = round(stop_time / step)
+    n = grid_steps(stop_time, step)
     try:
         ex = CosimExecution.from_osp_config_file(str(config))
     except AssertionError as e:  # libcosimpy asserts on a NULL execution
@@ -117,6 +120,8 @@ def main(argv=None) -> int:
     except OspError as e:
         print(f"uuv_osp: {e}", file=sys.stderr)
         return 1
+    except ValueError as e:
+        ap.error(str(e))
     wall = time.perf_counter() - t0
     t = res["time"]
     d = np.hypot(res[f"{args.plant}.{args.x}"] - res[f"{args.target}.x"], res[f"{args.plant}.{args.y}"] - res[f"{args.target}.y"])
