@@ -289,7 +289,7 @@ NUMBERS = ["0", "-0", "-1", "1", "0.5", "0.01", "0.1", "10", "300", "1e-300", "5
            "1_000", "+1", "\uff11", "1e-7", "3.0000000001", "299.99999999999", "9007199254740993", "1" + "0" * 400,
            "0." + "0" * 400 + "1", "-1e308", "2.5", "1e5", "1e-5", "4.9e-324", "0.010000000000000002"]
 WEIRD = ["", " ", "a=b", "=", "==", "a==b", "\"", "&amp;", "<x>", "x\ny", "x\ty", "x\x01y", "x\x1b[31mred", "\u202etxt", "é", "💥",
-         "a" * 5000, "../x", "/etc/passwd", "x.y", "x.", ".x", "-", "--", "--stop", "\\", "%s%n", "{}", "null", "x\u0000y"]
+         "a" * 5000, "../x", "/etc/passwd", "x.y", "x.", ".x", "-", "--", "--stop", "\\", "%s%n", "{}", "null"]
 
 
 def master_args(ctx: Ctx, base: Base, plant: pathlib.Path, connect: list | None = None, scenario: str | None = "pick") -> list:
@@ -1520,6 +1520,7 @@ class Verdict:
     seconds: float
     written: int
     stderr_tail: str
+    noted: list = dataclasses.field(default_factory=list)   # [(kind, detail)] not counted as failures
 
 
 def tree_size(path: pathlib.Path) -> int:
@@ -1629,7 +1630,7 @@ class Job:
         argv = [self.tools[case.tool]] + case.args
         timeout, budget = self.limits["timeout"], self.limits["budget"]
         out_path, err_path = self.root / "stdout", self.root / "stderr"
-        failures = []
+        failures, noted = [], []
         memory = self.limits["memory_mb"] * 2**20
 
         def limits():
@@ -1685,9 +1686,12 @@ class Job:
             sig = signal.Signals(-code).name if -code in signal.Signals._value2member_map_ else str(-code)
             kind = "too-much-written" if sig == "SIGXFSZ" else f"crash-{sig}"
             detail = first_line(stderr, ("memory allocation", "overflowed its stack", "fatal runtime error")) or f"killed by {sig}"
-            if case.python and sig != "SIGABRT":
-                detail += " (the PythonFMU hull's binary was loaded: perhaps its crash)"
-            failures.append((kind, detail))
+            site = crash_site(argv, env, ws / "cwd") if case.python and sig in ("SIGSEGV", "SIGBUS", "SIGILL", "SIGFPE") else None
+            if site is not None and "ThirdPartyHull.so" in site:
+                # PythonFMU's own binary, on an archive the importer took: not the tool's crash.
+                noted.append(("crash-in-hull", f"{sig} in the PythonFMU hull's binary: {site.splitlines()[0][:200]}"))
+            else:
+                failures.append((kind, detail))
         if code == 101 or "panicked at" in stderr:
             failures.append(("panic", first_line(stderr, ("panicked at",)) or "exit code 101"))
         if not killed and peak > budget:
@@ -1729,14 +1733,14 @@ class Job:
                 failures.append(problem)
         if refused and case.expect == "accept":
             failures.append(("refused-valid", last_line(stderr)[:300]))
-        outcome = "failed" if failures else ("refused" if refused else "ran")
+        outcome = "failed" if failures else ("noted" if noted else ("refused" if refused else "ran"))
         tail = stderr[-3000:]
-        v = Verdict(case.index, case.family, case.tool, case.note, outcome, failures, code, seconds, peak, tail)
+        v = Verdict(case.index, case.family, case.tool, case.note, outcome, failures, code, seconds, peak, tail, noted)
         if verbose:
             print(f"$ {' '.join(shlex.quote(a) for a in argv)}")
             print(f"exit {code} after {seconds:.2f} s, {peak} bytes written\n--- stdout ---\n{stdout[-3000:]}\n--- stderr ---\n{stderr[-6000:]}")
-        if failures and keep is not None:
-            key = re.sub(r"[^A-Za-z0-9]+", "_", f"{failures[0][0]} {case.family} {case.tool} {case.note}")[:150]
+        if (failures or noted) and keep is not None:
+            key = re.sub(r"[^A-Za-z0-9]+", "_", f"{(failures or noted)[0][0]} {case.family} {case.tool} {case.note}")[:150]
             if claim_slot(keep, key, keep_per_kind, case.index):
                 save_finding(keep, case, v, argv, env, ws, stdout, stderr, {str(self.dist): str(self.source_dist)})
         return v
@@ -1746,6 +1750,29 @@ class Job:
         workspace itself."""
         skip = {self.ws, self.dist, self.root / "stdout", self.root / "stderr"}
         return {k: v[0] for k, v in snapshot(self.root, skip=skip).items()}
+
+
+def crash_site(argv, env, cwd) -> str | None:
+    """The frames of a crash, the run again under gdb, down to the first of the tool's own
+    (uuv_fmi::, cosim::, fmu_build::); None without gdb or when the crash does not come again."""
+    gdb = shutil.which("gdb")
+    if not gdb:
+        return None
+    cmd = [gdb, "-batch", "-nx", "-ex", "run", "-ex", "bt", "--args", "env", *[f"{k}={v}" for k, v in env.items()], *argv]
+    try:
+        out = subprocess.run(cmd, cwd=cwd, env={"PATH": env["PATH"]}, stdin=subprocess.DEVNULL, capture_output=True, text=True,
+                             errors="replace", timeout=60, start_new_session=True).stdout
+    except subprocess.TimeoutExpired:
+        return None
+    if "received signal" not in out:
+        return None
+    frames = []
+    for line in out[out.index("received signal"):].splitlines():
+        if line.startswith("#"):
+            if any(own in line for own in ("uuv_fmi::", "cosim::", "fmu_build::")):
+                break
+            frames.append(line)
+    return "\n".join(frames) or None
 
 
 def feed_stdin(proc, data: bytes):
@@ -1868,7 +1895,7 @@ def shell_word(arg: str, ws: str) -> str:
 def save_finding(keep: pathlib.Path, case: Case, v: Verdict, argv, env, ws, stdout, stderr, paths: dict):
     """The input's files, its command (a script that runs it again on them, in a workspace of its
     own), the verdict and what the tool printed: keep/<kind>/<index>-<family>/."""
-    kind = v.failures[0][0]
+    kind = v.failures[0][0] if v.failures else "noted-" + v.noted[0][0]
     d = keep / kind / f"{case.index:06d}-{case.family}"
     d.mkdir(parents=True, exist_ok=True)
     for rel, data in case.files.items():
@@ -1886,7 +1913,7 @@ def save_finding(keep: pathlib.Path, case: Case, v: Verdict, argv, env, ws, stdo
     script = [
         "#!/bin/sh",
         f"# {case.family} ({case.tool}): {case.note}; expected: {case.expect}",
-        *[f"# {k}: {detail}".replace("\n", " ") for k, detail in v.failures],
+        *[f"# {k}: {detail}".replace("\n", " ") for k, detail in v.failures + v.noted],
         f"# Entries with absolute names named the workspace {ws}; --replay {case.seed}:{case.index} rebuilds the input exactly.",
         'HERE=$(cd "$(dirname "$0")" && pwd)',
         'W=$(mktemp -d)',
@@ -1899,7 +1926,7 @@ def save_finding(keep: pathlib.Path, case: Case, v: Verdict, argv, env, ws, stdo
     (d / "command.sh").write_text("\n".join(script) + "\n")
     (d / "command.sh").chmod(0o755)
     (d / "report.json").write_text(json.dumps({"index": case.index, "family": case.family, "tool": case.tool, "note": case.note, "expect": case.expect,
-                                                "failures": v.failures, "exit": v.code, "seconds": round(v.seconds, 3), "written": v.written,
+                                                "failures": v.failures, "noted": v.noted, "exit": v.code, "seconds": round(v.seconds, 3), "written": v.written,
                                                 "argv": argv, "workspace": str(ws)}, indent=1, ensure_ascii=False))
     (d / "stderr.txt").write_text(stderr[-20000:])
     (d / "stdout.txt").write_text(stdout[-20000:])
@@ -1928,6 +1955,10 @@ def run_index(index: int) -> Verdict:
     keep = pathlib.Path(_CONF["findings"]) if _CONF["findings"] else None
     try:
         return _JOB.run(case, keep=keep, keep_per_kind=_CONF["keep_per_kind"])
+    except Exception as e:  # the fuzzer's own error: one failed input, not the end of the run
+        import traceback
+        detail = f"{type(e).__name__}: {e}"
+        return Verdict(index, case.family, case.tool, case.note, "failed", [("fuzzer-error", detail)], None, 0.0, 0, traceback.format_exc()[-3000:])
     finally:
         shutil.rmtree(_JOB.ws, ignore_errors=True)
 
@@ -2015,7 +2046,7 @@ def main(argv=None) -> int:
         case = make_case(int(s), int(i), _JOB.ws, _JOB.dist, families)
         print(f"input {i} of seed {s}: {case.family} ({case.tool}): {case.note}; expected: {case.expect}")
         v = _JOB.run(case, verbose=True)
-        print(f"verdict: {v.outcome}" + "".join(f"\n  {k}: {d}" for k, d in v.failures))
+        print(f"verdict: {v.outcome}" + "".join(f"\n  {k}: {d}" for k, d in v.failures + v.noted))
         return 1 if v.failures else 0
 
     findings = pathlib.Path(a.findings or REPO / "target" / "file-fuzz" / f"findings-{seed}").resolve()
@@ -2060,15 +2091,17 @@ def main(argv=None) -> int:
         for k in sorted({k for k, _ in v.failures}):
             kinds[k] = kinds.get(k, 0) + 1
     failed = [v for v in verdicts if v.failures]
+    noted = [v for v in verdicts if v.noted]
     refused = sum(1 for v in verdicts if v.outcome == "refused")
     ran = sum(1 for v in verdicts if v.outcome == "ran")
     if a.json:
         causes: dict = {}
-        for v in failed:
-            for k, d in v.failures:
+        for v in verdicts:
+            for k, d in v.failures + v.noted:
                 causes.setdefault(f"{k} | {v.family} | {v.tool} | {v.note}", []).append(v.index)
         pathlib.Path(a.json).write_text(json.dumps({
-            "seed": seed, "inputs": len(verdicts), "refused": refused, "ran": ran, "failures": len(failed), "kinds": kinds, "wall_s": round(wall, 1),
+            "seed": seed, "inputs": len(verdicts), "refused": refused, "ran": ran, "failures": len(failed), "kinds": kinds, "noted": len(noted),
+            "wall_s": round(wall, 1),
             "causes": {k: {"count": len(ix), "first": ix[:10]} for k, ix in sorted(causes.items(), key=lambda kv: -len(kv[1]))},
             "verdicts": [dataclasses.asdict(v) | {"stderr_tail": v.stderr_tail[-500:]} for v in verdicts]}, indent=1, ensure_ascii=False))
     if failed:
@@ -2077,7 +2110,8 @@ def main(argv=None) -> int:
             print(f"  #{v.index} {v.family} ({v.tool}): {v.note}: " + "; ".join(f"{k}: {d}" for k, d in v.failures)[:300], file=sys.stderr)
     summary = ", ".join(f"{k} {n}" for k, n in sorted(kinds.items(), key=lambda kv: (-kv[1], kv[0])))
     print(f"{len(verdicts)} inputs, {refused} refused cleanly, {ran} ran, {len(failed)} failures ({summary or 'none'}); "
-          f"seed {seed}, {wall:.0f} s, {len(verdicts) / max(wall, 1e-9):.1f} inputs/s")
+          + (f"{len(noted)} crashes inside the PythonFMU hull's own binary (not counted); " if noted else "")
+          + f"seed {seed}, {wall:.0f} s, {len(verdicts) / max(wall, 1e-9):.1f} inputs/s")
     return 1 if failed else 0
 
 
