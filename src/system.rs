@@ -172,8 +172,10 @@ impl Declaration {
         Declaration::parse(&std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?)
     }
 
+    /// The scenario called `name`; the error quotes the name as given, escaped, so that the
+    /// message stays one line whatever the name holds.
     pub fn scenario(&self, name: &str) -> Result<&Scenario, String> {
-        self.scenarios.get(name).ok_or_else(|| format!("examples/scenarios.json has no scenario {name}"))
+        self.scenarios.get(name).ok_or_else(|| format!("examples/scenarios.json has no scenario {name:?}"))
     }
 
     pub fn loop_of(&self, sc: &Scenario) -> &Loop {
@@ -214,5 +216,14 @@ mod tests {
         assert!(Declaration::parse(&loops(r#"["x", "controller.a"]"#)).unwrap_err().contains("role.variable"));
         let bad_grid = r#"{"loops": {}, "scenarios": {"s": {"loop": "nope", "stop_time": 1.0, "step": 0.3}}}"#;
         assert!(Declaration::parse(bad_grid).unwrap_err().contains("names no loop"));
+    }
+
+    #[test]
+    fn an_unknown_scenario_is_named_on_one_line() {
+        let d = Declaration::repository().expect("examples/scenarios.json");
+        assert_eq!(d.scenario("nope").unwrap_err(), r#"examples/scenarios.json has no scenario "nope""#);
+        let odd = d.scenario("pa\nper\u{1b}[2J").unwrap_err();
+        assert!(!odd.contains('\n') && !odd.contains('\u{1b}'), "{odd:?}");
+        assert!(odd.ends_with(r#"no scenario "pa\nper\u{1b}[2J""#), "{odd}");
     }
 }

@@ -101,7 +101,7 @@ def test_errors_are_messages_with_exit_code_1(cosim, dist_dir, tmp_path):
         (["--set", "controller.target_hold=0.5"], "UuvController.target_hold is Integer"),
         (["--set", "rudder.x=1"], "the unit is one of target, plant, controller"),
         (["--stop", "1.005"], "is not a positive multiple of --step"),
-        (["--scenario", "nope"], "examples/scenarios.json has no scenario nope"),
+        (["--scenario", "nope"], 'examples/scenarios.json has no scenario "nope"'),
         (["--loop", "nope"], '--loop "nope": examples/scenarios.json has no such loop'),
         (["--connect", "north=x"], "--connect names the variables of a --plant of one's own"),
         # Refused by the FMU: its message comes along.
