@@ -549,7 +549,7 @@ def fam_zip_bomb(ctx: Ctx) -> Case:
         packed, crc = zeros_stream(mb)
         a.locals.append(Local(b"resources/bomb.bin", packed, mb * 2**20, crc, method=8))
         a.centrals.append(Central(len(a.locals) - 1))
-        note = f"zip bomb: one entry of {mb} MiB"
+        note = "zip bomb: one entry of 150-600 MiB"
         em, eb = "refuse", "any"
     elif op == "shared":
         mb, k = ctx.choice([8, 16, 32]), ctx.rng.randint(10, 120)
@@ -558,7 +558,7 @@ def fam_zip_bomb(ctx: Ctx) -> Case:
         for j in range(1, k):
             a.centrals.append(Central(len(a.locals) - 1, name=f"resources/bomb{j}.bin".encode()))
         a.centrals.append(Central(len(a.locals) - 1))
-        note = f"zip bomb: one {mb} MiB stream shared by {k} entries"
+        note = "zip bomb: one stream of 8-32 MiB shared by 10-120 entries"
         em, eb = "refuse", "any"
     else:
         # The description itself followed by some hundred MiB of blanks, deflated.
@@ -566,7 +566,7 @@ def fam_zip_bomb(ctx: Ctx) -> Case:
         packed, crc, size = blank_stream(base.md.encode(), mb)
         i = next(k for k, e in enumerate(a.locals) if e.name == b"modelDescription.xml")
         a.locals[i] = Local(b"modelDescription.xml", packed, size, crc, method=8)
-        note = f"zip bomb: modelDescription.xml of {mb} MiB"
+        note = "zip bomb: modelDescription.xml of 120-300 MiB"
         em, eb = "refuse", "any"
     return plant_case(ctx, "zip-bomb", a.bytes(), base, em, eb, note=note)
 
@@ -640,7 +640,11 @@ def fam_zip_sizes(ctx: Ctx) -> Case:
     expect = "refuse"
     c = a.centrals[i]
     if op == "csize+":
-        c.fields["csize"] = len(e.data) + ctx.choice([1, 100, 2**20, 2**31])
+        more = ctx.choice([1, 100, 2**20, 2**31])
+        c.fields["csize"] = len(e.data) + more
+        if e.method == 8 and more < 2**20:
+            # The stream still ends where it does, within the archive: the data read is right.
+            expect = "any"
     elif op == "csize-":
         c.fields["csize"] = max(0, len(e.data) - ctx.choice([1, 100, len(e.data)]))
         if len(e.data) == 0:
