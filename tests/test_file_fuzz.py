@@ -115,6 +115,9 @@ FAKES = {
     "accepts-everything": ("echo fine; exit 0", "accepted-invalid", "numeric"),
     "refuses-everything": ('echo "${P}no" >&2; exit 1', "refused-valid", "valid"),
     "floods-stdout": ("yes xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx", "too-much-output", "numeric"),
+    "writes-bad-xml": ('while [ $# -gt 0 ]; do [ "$1" = --out ] && O="$2"; shift; done; mkdir -p "$O"; echo "<a" > "$O/OspSystemStructure.xml"; '
+                       'echo "$O/OspSystemStructure.xml"; cp "$0" "$O/UuvTracking.ssp"; echo "$O/UuvTracking.ssp"; exit 0', "bad-output-xml", "valid",
+                       ["--tools", "fmu-build"]),
 }
 
 
@@ -127,10 +130,10 @@ def fake_tool(tmp_path: pathlib.Path, body: str) -> pathlib.Path:
 
 @pytest.mark.parametrize("fake", FAKES)
 def test_the_fuzzer_flags_a_tool_that_misbehaves(tmp_path, fake):
-    body, kind, family = FAKES[fake]
+    body, kind, family, *extra = FAKES[fake]
     tool = fake_tool(tmp_path, body)
     code, out, summary = fuzz(tmp_path, "--inputs", 6, "--seed", 3, "--jobs", 2, "--timeout", 2, "--no-hull", "--families", family,
-                              "--master", tool, "--fmu-build", tool, timeout=300)
+                              "--master", tool, "--fmu-build", tool, *(extra[0] if extra else []), timeout=300)
     assert summary is not None, out
     assert code == 1, out[-3000:]
     assert summary["kinds"].get(kind, 0) >= 1, f"{fake}: no {kind} among {summary['kinds']}\n{out[-3000:]}"

@@ -2069,13 +2069,16 @@ def main(argv=None) -> int:
     slots = ctx.Queue()
     for k in range(a.jobs):
         slots.put(k)
-    # Inputs of a tool left out are still drawn (the same index, the same input), not run.
+    # The inputs of a tool left out are drawn (an index is the same input whatever --tools
+    # says) and passed over, until N of the tools asked for.
     indices = list(range(a.inputs))
     if tool_set != {"cosim", "fmu-build"}:
-        _WORLD_local = make_world(dist, pathlib.Path(hull) if hull else None)
-        globals()["_WORLD"] = _WORLD_local
-        dummy = work / "draw"
-        indices = [i for i in indices if make_case(seed, i, dummy, dist, families).tool in tool_set]
+        globals()["_WORLD"] = make_world(dist, pathlib.Path(hull) if hull else None)
+        indices, i = [], 0
+        while len(indices) < a.inputs and i < 100 * a.inputs:
+            if make_case(seed, i, work / "draw", dist, families).tool in tool_set:
+                indices.append(i)
+            i += 1
     verdicts = []
     t0 = time.monotonic()
     with ctx.Pool(a.jobs, initializer=init_worker, initargs=(conf, slots)) as pool:
