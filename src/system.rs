@@ -178,8 +178,10 @@ impl Declaration {
         Declaration::parse(&std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?)
     }
 
+    /// The scenario called `name`; the error quotes the name as given, escaped, so that the
+    /// message stays one line whatever the name holds.
     pub fn scenario(&self, name: &str) -> Result<&Scenario, String> {
-        self.scenarios.get(name).ok_or_else(|| format!("examples/scenarios.json has no scenario {name}"))
+        self.scenarios.get(name).ok_or_else(|| format!("examples/scenarios.json has no scenario {name:?}"))
     }
 
     pub fn loop_of(&self, sc: &Scenario) -> &Loop {
@@ -375,5 +377,14 @@ mod tests {
         assert_eq!(wires("Hull", &hull, &["north=x", "count=y"]), Err("Hull.count -> UuvController.y connects a Integer to a Real".into()));
         assert_eq!(wires("Hull", &hull, &["north=x"]), Err(r#"Hull has no variable "y": name its own with --connect THEIRS=y"#.into()));
         assert_eq!(wires("UuvPlant", &model_ports("UuvPlant"), &[]), Ok(lp.connections.len()));
+    }
+
+    #[test]
+    fn an_unknown_scenario_is_named_on_one_line() {
+        let d = Declaration::repository().expect("examples/scenarios.json");
+        assert_eq!(d.scenario("nope").unwrap_err(), r#"examples/scenarios.json has no scenario "nope""#);
+        let odd = d.scenario("pa\nper\u{1b}[2J").unwrap_err();
+        assert!(!odd.contains('\n') && !odd.contains('\u{1b}'), "{odd:?}");
+        assert!(odd.ends_with(r#"no scenario "pa\nper\u{1b}[2J""#), "{odd}");
     }
 }
