@@ -8,8 +8,9 @@
 //!   the core; neither knows of vehicles, nor of the other;
 //! - `importer` (Unix): loads a packaged FMI 2.0 FMU and drives its instances (knows no model);
 //! - `cosim` (Unix): the closed loop with a Rust master, and its metrics;
-//! - [`system`]: the closed loops and scenarios of examples/scenarios.json, declared once, and
-//!   how a loop binds its FMUs; [`grid`]: the one rule for a run's step and stop time;
+//! - [`system`]: the closed loops and scenarios of examples/scenarios.json, declared once;
+//!   [`wiring`]: a loop bound to its FMUs' variables, checked; [`grid`]: the one rule for a
+//!   run's step and stop time;
 //! - [`zip`]: the stored-entry ZIP archives that fmu-build writes and the importer reads;
 //! - [`models`]: the models, plain Rust, testable without FMI;
 //! - [`controller`]: the paper's guidance, backstepping and RBF law and the practical law,
@@ -35,4 +36,5 @@ pub mod hull;
 pub mod models;
 pub mod numerics;
 pub mod system;
+pub mod wiring;
 pub mod zip;

@@ -111,7 +111,7 @@ fn hull(root: &Path, args: &[String]) -> Result<(), String> {
             "--dist" => dist = PathBuf::from(value()?),
             "--loop" => loop_name = Some(value()?),
             "--scenario" => scenario = Some(value()?),
-            "--connect" => names.push(uuv_fmi::system::connect(&value()?)?),
+            "--connect" => names.push(uuv_fmi::wiring::connect(&value()?)?),
             other => return Err(format!("hull: unknown option {other:?} (--plant PATH --connect THEIRS=OURS ... --loop NAME | --scenario NAME --dist DIR --out DIR)")),
         }
     }

@@ -12,8 +12,9 @@ use std::path::{Path, PathBuf};
 use fmu_build::{Fmu, FMUS};
 use uuv_fmi::fmu::structure::number;
 use uuv_fmi::fmu::{Causality, VarType};
-pub use uuv_fmi::system::Port;
-use uuv_fmi::system::{check_hull, Bound, Declaration, Loop, Role, Scenario, ROLES};
+use uuv_fmi::system::{Declaration, Loop, Role, Scenario, ROLES};
+pub use uuv_fmi::wiring::Port;
+use uuv_fmi::wiring::{check_hull, Bound};
 
 use crate::files;
 
@@ -206,7 +207,7 @@ mod tests {
         let plant = Unit::ours(Fmu::by_name("UuvPlant").unwrap(), Path::new("dist"));
         let hull = |pairs: &[&str]| Unit {
             name: "MyHull".into(),
-            names: pairs.iter().map(|p| uuv_fmi::system::connect(p).unwrap()).collect(),
+            names: pairs.iter().map(|p| uuv_fmi::wiring::connect(p).unwrap()).collect(),
             ..plant.clone()
         };
         let refused = |pairs: &[&str]| Wiring::new(&d, sc, Path::new("dist"), Some(hull(pairs))).err();

@@ -138,7 +138,7 @@ impl Options {
             return Err("--connect names the variables of a --plant of one's own".into());
         }
         for pair in connect {
-            o.setup.plant_names.push(crate::system::connect(&pair)?);
+            o.setup.plant_names.push(crate::wiring::connect(&pair)?);
         }
         for set in sets {
             let (target, v) = set.split_once('=').ok_or_else(|| format!("--set {set:?}: expected UNIT.NAME=VALUE"))?;

@@ -17,7 +17,8 @@ use std::time::{Duration, Instant};
 use crate::fmi2::types::Fmi2ValueReference;
 use crate::fmu::{Causality, VarType};
 use crate::importer::{Fmu, ImportError, ModelDescription, Start};
-use crate::system::{self, Bound, Role, ROLES};
+use crate::system::{Role, ROLES};
+use crate::wiring::{self, Bound};
 
 pub use super::setup::Setup;
 pub use super::slave::{Instantiate, Slave};
@@ -54,7 +55,7 @@ impl<S: Slave> Unit<S> {
 
     /// The FMU's own name of the loop's variable `name`.
     fn own<'a>(&'a self, name: &'a str) -> &'a str {
-        system::own(&self.names, name)
+        wiring::own(&self.names, name)
     }
 
     fn has(&self, name: &str) -> bool {
@@ -190,18 +191,18 @@ fn has_feedthrough(md: &ModelDescription) -> bool {
 }
 
 /// The checks of fmu-build's system files, before anything is instantiated: a hull's name map
-/// ([`system::check_hull`]) and each connection from an output to an input of its type
-/// ([`system::Loop::wires`]).
+/// ([`wiring::check_hull`]) and each connection from an output to an input of its type
+/// ([`crate::system::Loop::wires`]).
 fn check_wiring<F: Instantiate>(fmus: &[F; 3], setup: &Setup, labels: &[String; 3]) -> Result<(), String> {
     let ports = fmus.each_ref().map(|f| {
-        f.description().variables.iter().map(|v| system::Port { name: v.name.clone(), ty: v.ty, causality: v.causality }).collect::<Vec<_>>()
+        f.description().variables.iter().map(|v| wiring::Port { name: v.name.clone(), ty: v.ty, causality: v.causality }).collect::<Vec<_>>()
     });
     let bound: [Bound; 3] = std::array::from_fn(|i| Bound {
         name: &labels[i],
         ports: &ports[i],
         names: if i == PLANT { &setup.plant_names } else { &[] },
     });
-    system::check_hull(&setup.lp, &bound[PLANT])?;
+    wiring::check_hull(&setup.lp, &bound[PLANT])?;
     setup.lp.wires(&bound).map(|_| ())
 }
 

@@ -16,7 +16,7 @@ pub struct Setup {
     pub overrides: [Vec<(String, String)>; 3],
     /// A plant of one's own: the name of each of its variables that the loop uses under
     /// UuvPlant's name (ours, theirs); a name not listed is the same in both. Checked
-    /// ([`crate::system::check_hull`]) before anything is instantiated.
+    /// ([`crate::wiring::check_hull`]) before anything is instantiated.
     pub plant_names: Vec<(String, String)>,
     /// The loop stops as diverged when the UUV-submarine distance exceeds this (m).
     pub diverge_at: Option<f64>,
