@@ -382,7 +382,7 @@ pub(crate) mod tests {
         let out = s.0.join("as-shipped");
         run_hull(&s.0.join("dist").join("UuvPlant.fmu"), &[], "practical", &s.0.join("dist"), &out).unwrap();
         let ssp = std::fs::read(out.join("UuvTracking.ssp")).unwrap();
-        let entries: Vec<String> = uuv_fmi::zip::central_directory(&ssp).unwrap().into_iter().map(|e| e.name).collect();
+        let entries: Vec<String> = uuv_fmi::zip::Archive::parse(&ssp).unwrap().entries().iter().map(|e| e.name.clone()).collect();
         let unique: std::collections::BTreeSet<String> = entries.iter().map(|n| n.to_lowercase()).collect();
         assert_eq!(unique.len(), entries.len(), "{entries:?}");
         assert!(entries.contains(&"resources/UuvPlant.fmu".to_string()), "{entries:?}");
@@ -418,9 +418,10 @@ pub(crate) mod tests {
         let vars = elements(&osp).into_iter().filter(|(e, _)| e == "Variable");
         assert_eq!(vars.filter(|(_, a)| a.iter().any(|(k, v)| k == "name" && v == north)).count(), 1);
         let ssp = std::fs::read(out.join("UuvTracking.ssp")).unwrap();
-        for e in uuv_fmi::zip::central_directory(&ssp).unwrap() {
+        let archive = uuv_fmi::zip::Archive::parse(&ssp).unwrap();
+        for e in archive.entries() {
             if e.name.ends_with(".ssd") || e.name.ends_with(".ssv") {
-                let xml = String::from_utf8(uuv_fmi::zip::entry_data(&ssp, &e).unwrap().into_owned()).unwrap();
+                let xml = String::from_utf8(archive.read(e).unwrap().into_owned()).unwrap();
                 let all = elements(&xml);
                 assert!(all.iter().all(|(_, a)| a.iter().all(|(k, _)| k != "evil")), "{xml}");
                 if e.name.ends_with(".ssd") {
