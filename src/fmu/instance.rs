@@ -127,14 +127,15 @@ pub struct Instance<M: Model> {
     scratch: Box<[f64]>,
     /// A model that defers its step ([`Model::DEFERS_STEP`]) as it stood before its pending
     /// steps were worked out, so that a read whose work fails leaves the instance as it was,
-    /// the steps still pending.
-    model_before: M,
+    /// the steps still pending. On the heap, and only for such a model: the others' instances
+    /// stay the size of one model.
+    model_before: Option<Box<M>>,
 }
 
 impl<M: Model> Default for Instance<M> {
     fn default() -> Self {
         let computed: Box<[usize]> = M::variables().iter().enumerate().filter(|(_, v)| is_computed(v)).map(|(i, _)| i).collect();
-        Instance { core: Core::fresh(), scratch: vec![0.0; computed.len()].into(), computed, model_before: M::new() }
+        Instance { core: Core::fresh(), scratch: vec![0.0; computed.len()].into(), computed, model_before: M::DEFERS_STEP.then(|| Box::new(M::new())) }
     }
 }
 
@@ -325,9 +326,10 @@ impl<M: Model> Instance<M> {
         }
         let core = &mut self.core;
         back_up(&core.values, &self.computed, &mut self.scratch);
-        let deferred = M::DEFERS_STEP && core.after_step;
-        if deferred {
-            self.model_before.clone_from(&core.model);
+        let before = self.model_before.as_deref_mut().filter(|_| M::DEFERS_STEP && core.after_step);
+        let deferred = before.is_some();
+        if let Some(before) = before {
+            before.clone_from(&core.model);
         }
         let result = match core.phase {
             Phase::Initialization => core.model.initialize(&mut core.values, core.start_time),
@@ -345,8 +347,8 @@ impl<M: Model> Instance<M> {
             Ok(()) => (core.dirty, core.after_step) = (false, false),
             Err(_) => {
                 put_back(&mut core.values, &self.computed, &self.scratch);
-                if deferred {
-                    core.model.clone_from(&self.model_before);
+                if let Some(before) = self.model_before.as_deref().filter(|_| deferred) {
+                    core.model.clone_from(before);
                 }
             }
         }
