@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use uuv_fmi::fmi2::types::*;
 use uuv_fmi::fmu::{Causality, VarType};
-use uuv_fmi::importer::{Fmu, ImportError, Start};
+use uuv_fmi::importer::{Fmu, ImportError, Start, MAX_DESCRIPTION_SIZE};
 use fmu_build::FMUS;
 use uuv_fmi::zip::{self, crc32, Header};
 
@@ -258,6 +258,24 @@ fn refuses_zip_bombs_before_inflating_them() {
     let (full, packed) = Header::zeros("resources/0.bin", zip::MAX_ENTRY_SIZE);
     let four: Vec<(Header, &[u8])> = (0..4).map(|i| (Header { name: format!("resources/{i}.bin"), ..full.clone() }, &packed[..])).collect();
     assert_refused(&dir, &hostile(&four, &[]), &["entry resources/3.bin", "above the bound of 536870912 bytes per archive"], 0);
+    std::fs::remove_dir_all(&dir).expect("clean up");
+}
+
+/// A model description above its bound (a valid one padded with blanks) is refused before it is
+/// inflated or extracted; one of a few MiB loads.
+#[test]
+fn refuses_a_model_description_above_its_bound() {
+    let dir = scratch("huge-description");
+    let with_padding = |pad: usize| {
+        let mut files = files_of("MotherSubmarine");
+        let md = files.iter_mut().find(|(n, _)| n == "modelDescription.xml").expect("a model description");
+        md.1.resize(md.1.len() + pad, b' ');
+        zip::write(&files)
+    };
+    let pad = MAX_DESCRIPTION_SIZE as usize;
+    assert_refused(&dir, &with_padding(pad), &["modelDescription", "above the bound of 67108864 bytes for a model description"], 0);
+    let _ = std::fs::remove_dir_all(dir.join("unpacked"));
+    load_bytes(&dir, &with_padding(4 << 20)).expect("a model description of 4 MiB loads");
     std::fs::remove_dir_all(&dir).expect("clean up");
 }
 

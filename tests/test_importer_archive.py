@@ -45,7 +45,7 @@ def default_signals():
 
 def start_long_run(cosim, dist, env):
     """A master on a run far longer than the test (metrics only: no rows kept)."""
-    return subprocess.Popen([str(cosim), "--dist", str(dist), "--stop", "1000000", "--envelope-bin", "1000000", "--metrics"], env=env,
+    return subprocess.Popen([str(cosim), "--dist", str(dist), "--stop", "100000", "--envelope-bin", "100000", "--metrics"], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=default_signals)
 
 

@@ -125,7 +125,7 @@ mod tests {
     fn a_failed_run_is_a_line_and_the_batch_goes_on() {
         let d = Declaration::repository().expect("examples/scenarios.json");
         let parse = |a: &[String]| Options::parse(a, &d, PathBuf::from("/nonexistent"));
-        let common = args(&["--quiet", "--metrics", "--stop", "1", "--rms-window", "0,1", "--batch", "-"]);
+        let common = args(&["--quiet", "--metrics", "--stop", "1", "--batch", "-"]);
         let input = "[\"--stop\", \"x\"]\nnot json\n[\"--set\", \"rudder.x=1\"]\n[]\n[\"--stop\", \"1e308\"]\n[\"--diverge-at\", \"NaN\"]\n[]\n";
         let (mut out, mut log) = (Vec::new(), Vec::new());
         assert_eq!(run(&common, parse, input.as_bytes(), &mut out, &mut log), Ok(7));

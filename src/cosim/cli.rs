@@ -163,12 +163,10 @@ fn positive(name: &str, x: f64) -> Result<f64, String> {
 }
 
 impl Options {
-    /// The options of `--metrics` against the grid: a window that holds a communication point,
-    /// an envelope of at most [`MAX_STEPS`] bins, the times of `--max-abs-after` within the run.
+    /// The options of `--metrics` against the grid: an envelope of at most [`MAX_STEPS`] bins,
+    /// the times of `--max-abs-after` within the run. (A window without a communication point
+    /// is an error only for a run that completes: one that diverges before it is a verdict.)
     fn check_metrics(&self, m: &Settings) -> Result<(), String> {
-        if !grid::holds_a_point(self.n_steps, self.setup.step, m.rms_window) {
-            return Err(format!("{} (the run: 0 to {:?} s at h = {:?} s)", metrics::empty_window(m.rms_window), self.stop, self.setup.step));
-        }
         let bin = m.envelope_bin;
         if !((self.stop / bin).ceil() <= MAX_STEPS as f64) {
             return Err(format!("--envelope-bin {bin:?}: {:?} s in bins of {bin:?} s is more than the {MAX_STEPS} bins an envelope may have", self.stop));
@@ -189,8 +187,8 @@ impl Options {
 }
 
 /// The line a run without `--metrics` prints: the loop's wall time, the final distance and its
-/// RMS over 100-300 s (or that the window holds no communication point, as `--metrics` would
-/// say of it); with `--profile`, a second line with the time in each FMU's calls.
+/// RMS over 100-300 s (or that the window holds no communication point, of which `--metrics`
+/// makes an error); with `--profile`, a second line with the time in each FMU's calls.
 fn summary(run: &Run, o: &Options, distance: &DistanceSummary) -> Result<String, String> {
     let (final_d, rms) = distance.finish();
     let final_d = final_d.ok_or("the run recorded no row")?;
@@ -233,7 +231,7 @@ struct Taken {
 impl Sink for Taken {
     fn columns(&mut self, columns: &[String]) -> Result<(), String> {
         if let Some(csv) = self.csv.as_mut() {
-            csv.columns(columns)?;
+            csv.columns(columns);
         }
         if let Some(measure) = self.measure.as_mut() {
             measure.columns(columns)?;
@@ -311,7 +309,7 @@ mod tests {
     #[test]
     fn every_numeric_option_is_finite_and_in_range() {
         let too_many = |stop: &str, step: &str| format!("stop time {stop} s at step {step} s: more than the 10000000 steps a run may have");
-        let refused: [(&[&str], String); 22] = [
+        let refused: [(&[&str], String); 20] = [
             (&["--stop", "1e308"], too_many("1e308", "0.01")),
             (&["--stop", "1e15"], too_many("1000000000000000.0", "0.01")),
             (&["--stop", "1e7"], too_many("10000000.0", "0.01")),
@@ -333,8 +331,6 @@ mod tests {
             ),
             (&["--metrics", "--rms-window", "NaN,300"], "--rms-window \"NaN,300\": A and B must be finite".into()),
             (&["--metrics", "--rms-window", "0,inf"], "--rms-window \"0,inf\": A and B must be finite".into()),
-            (&["--metrics", "--stop", "1"], "--rms-window 100,300 holds no communication point (the run: 0 to 1.0 s at h = 0.01 s)".into()),
-            (&["--metrics", "--rms-window", "0.001,0.009"], "--rms-window 0.001,0.009 holds no communication point (the run: 0 to 300.0 s at h = 0.01 s)".into()),
             (&["--metrics", "--max-abs-after", "r,400"], "--max-abs-after r,400.0: T must be within the run, 0 to 300.0 s".into()),
             (&["--metrics", "--max-abs-after", "r,NaN"], "--max-abs-after r,NaN: T must be within the run, 0 to 300.0 s".into()),
         ];

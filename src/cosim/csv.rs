@@ -12,8 +12,6 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use super::master::Sink;
-
 /// One field of the header: as it is, or quoted with its quotes doubled.
 pub fn field(name: &str) -> Cow<'_, str> {
     if name.contains([',', '"', '\r', '\n']) {
@@ -38,7 +36,7 @@ pub fn write_row(out: &mut dyn Write, row: &[f64]) -> std::io::Result<()> {
     writeln!(out)
 }
 
-/// A CSV file written row by row as a [`Sink`]: into `<path>.partial` beside `path`, which
+/// A CSV file written row by row, the header first: into `<path>.partial` beside `path`, which
 /// becomes `path` when the run completes ([`CsvFile::commit`]) and is removed otherwise, so that
 /// a run that fails leaves no CSV (and an earlier one at `path` as it was).
 pub struct CsvFile {
@@ -70,6 +68,17 @@ impl CsvFile {
         }
     }
 
+    /// The header line of `columns`; a failed write is reported by [`CsvFile::commit`].
+    pub fn columns(&mut self, columns: &[String]) {
+        let line = header(columns);
+        self.write(|out| writeln!(out, "{line}"));
+    }
+
+    /// One row; a failed write is reported by [`CsvFile::commit`].
+    pub fn row(&mut self, row: &[f64]) {
+        self.write(|out| write_row(out, row));
+    }
+
     /// The rows written: the file is now at its path.
     pub fn commit(mut self) -> Result<(), String> {
         let out = self.out.take().ok_or("the CSV is closed")?;
@@ -89,17 +98,6 @@ impl Drop for CsvFile {
     }
 }
 
-impl Sink for CsvFile {
-    fn columns(&mut self, columns: &[String]) -> Result<(), String> {
-        let line = header(columns);
-        self.write(|out| writeln!(out, "{line}"));
-        Ok(())
-    }
-
-    fn row(&mut self, row: &[f64]) {
-        self.write(|out| write_row(out, row));
-    }
-}
 
 #[cfg(test)]
 mod tests {
@@ -117,14 +115,14 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("uuv-fmi-csv-{}", std::process::id()));
         let path = dir.join("run.csv");
         let mut csv = CsvFile::create(&path).unwrap();
-        csv.columns(&["time".into(), "x,y".into()]).unwrap();
+        csv.columns(&["time".into(), "x,y".into()]);
         csv.row(&[0.0, 1e-5]);
         csv.row(&[0.01, -2.5]);
         assert!(!path.exists());
         csv.commit().unwrap();
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "time,\"x,y\"\n0.0,1e-5\n0.01,-2.5\n");
         let mut failed = CsvFile::create(&path).unwrap();
-        failed.columns(&["time".into()]).unwrap();
+        failed.columns(&["time".into()]);
         drop(failed);
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "no partial file left");
         assert!(std::fs::read_to_string(&path).unwrap().starts_with("time,\"x,y\""), "the earlier CSV as it was");

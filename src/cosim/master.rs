@@ -453,7 +453,7 @@ impl Run {
     /// The rows as CSV ([`super::csv`]).
     pub fn write_csv(&self, path: &Path) -> Result<(), String> {
         let mut csv = super::csv::CsvFile::create(path)?;
-        csv.columns(&self.columns)?;
+        csv.columns(&self.columns);
         for row in self.rows() {
             csv.row(row);
         }

@@ -170,12 +170,6 @@ impl Sink for DistanceSummary {
     }
 }
 
-/// The message of an RMS window without a communication point, the same for `--metrics` and
-/// the summary line.
-pub fn empty_window((a, b): (f64, f64)) -> String {
-    format!("--rms-window {a},{b} holds no communication point")
-}
-
 /// The metrics of a run that completed, from its recorded rows ([`Measure`] over them).
 pub fn measure(run: &Run, m: &Settings) -> Result<Metrics, String> {
     let mut measure = Measure::new(m);
@@ -233,7 +227,7 @@ impl Measure {
     pub fn finish(self, loop_time: std::time::Duration) -> Result<Metrics, String> {
         let m = self.m;
         let (a, b) = m.rms_window;
-        let rms = self.rms.value().ok_or_else(|| empty_window((a, b)))?;
+        let rms = self.rms.value().ok_or_else(|| format!("--rms-window {a},{b} holds no communication point"))?;
         let n_bins = ((self.last_t / m.envelope_bin).ceil() as usize).max(1);
         let [tau_u, tau_r, distance] = self.envelope.map(|mut e| {
             e.resize(e.len().max(n_bins), 0.0);

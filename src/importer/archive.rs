@@ -40,10 +40,21 @@ pub(super) fn parse<'a>(path: &Path, bytes: &'a [u8]) -> Result<Archive<'a>, Imp
     Archive::parse(bytes).map_err(|message| ImportError::Archive { path: path.to_path_buf(), message })
 }
 
+/// The most bytes a `modelDescription.xml` may have: 64 MiB, room for a few hundred thousand
+/// variables (this project's are 7-40 kB). A larger one is refused before it is inflated, so
+/// that neither its inflation nor its extraction costs more than that.
+pub const MAX_DESCRIPTION_SIZE: u64 = 64 << 20;
+
 /// The archive's `modelDescription.xml`, parsed.
 pub(super) fn description(path: &Path, archive: &Archive) -> Result<ModelDescription, ImportError> {
     let md_error = |message: String| ImportError::ModelDescription { path: path.to_path_buf(), message };
     let entry = archive.find("modelDescription.xml").ok_or_else(|| md_error("no modelDescription.xml in the archive".into()))?;
+    if entry.size() > MAX_DESCRIPTION_SIZE {
+        return Err(md_error(format!(
+            "modelDescription.xml: {} bytes, above the bound of {MAX_DESCRIPTION_SIZE} bytes for a model description (importer::MAX_DESCRIPTION_SIZE)",
+            entry.size()
+        )));
+    }
     let xml = archive.read(entry).map_err(|message| ImportError::Archive { path: path.to_path_buf(), message })?;
     let xml = std::str::from_utf8(&xml).map_err(|_| md_error("modelDescription.xml is not UTF-8".into()))?;
     ModelDescription::parse(xml).map_err(md_error)

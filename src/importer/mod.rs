@@ -27,7 +27,7 @@ use std::rc::Rc;
 use crate::fmi2::types::*;
 use archive::UnpackDir;
 
-pub use archive::read_model_description;
+pub use archive::{read_model_description, MAX_DESCRIPTION_SIZE};
 pub use description::{ModelDescription, ScalarVariable, Start};
 pub use instance::{callbacks, check_status, same_length, Instance, Log, LogMessage};
 pub use library::{Functions, Library, FUNCTION_NAMES};

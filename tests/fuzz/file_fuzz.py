@@ -35,6 +35,7 @@ import sys
 import sysconfig
 import tempfile
 import time
+import unicodedata
 import xml.etree.ElementTree as ET
 import zipfile
 import zlib
@@ -1045,7 +1046,23 @@ def fam_file_name(ctx: Ctx) -> Case:
     base = pick_base(ctx)
     name = ctx.choice(["we\"ird&<name>.fmu", "sp ace.fmu", "quote'.fmu", "é💥.fmu", "-dash.fmu", "a=b.fmu", "x.FMU", "noext",
                        "tab\tname.fmu", "new\nline.fmu", "amp&amp;.fmu", "lt<gt>.fmu", "a" * 200 + ".fmu", "--stop.fmu", ".hidden.fmu"])
-    return plant_case(ctx, "file-name", base.archive_bytes(), base, "accept", "accept", note="a valid plant under an odd file name", name=name)
+    build = "accept" if plain_fmu_name(name) else "refuse"
+    return plant_case(ctx, "file-name", base.archive_bytes(), base, "accept", build, note="a valid plant under an odd file name", name=name)
+
+
+FORBIDDEN = set('/\\:*?"<>|#%')
+DEVICES = {"CON", "PRN", "AUX", "NUL"} | {f"{d}{n}" for d in ("COM", "LPT") for n in "0123456789¹²³"}
+
+
+def plain_fmu_name(name: str) -> bool:
+    """Whether fmu-build hull takes `name` as a plant's file name (docs/using-your-own-hull.md,
+    "File names"): a plain name, no control character nor one of / \\ : * ? " < > | # %, no final
+    dot or space, no Windows device name, ending in .fmu (any case) with a name before it."""
+    if name in ("", ".", "..") or any(c in FORBIDDEN or unicodedata.category(c) == "Cc" for c in name):
+        return False
+    if name.endswith((".", " ")) or name.split(".")[0].rstrip().upper() in DEVICES:
+        return False
+    return len(name) > 4 and name[-4:].lower() == ".fmu"
 
 
 # --- maps, options, batches ----------------------------------------------------------------------
