@@ -172,7 +172,7 @@ def test_numeric_options_are_finite_and_the_summary_says_nan_nowhere(cosim, dist
     assert out.returncode == 0, out.stderr
     assert "NaN" not in out.stdout and out.stdout.rstrip().endswith("RMS distance 100-300 s: none, the window holds no communication point")
     refused = [
-        (["--metrics", "--stop", "1"], "--rms-window 100,300 holds no communication point (the run: 0 to 1.0 s at h = 0.01 s)"),
+        (["--metrics", "--stop", "1"], "--rms-window 100,300 holds no communication point (the run: 0 to 1.0 s)"),
         (["--diverge-at", "NaN"], "--diverge-at NaN: must be finite and positive"),
         (["--metrics", "--envelope-bin", "1e-300"], "--envelope-bin 1e-300: 300.0 s in bins of 1e-300 s is more than the 10000000 bins an envelope may have"),
         (["--metrics", "--max-abs-after", "r,400"], "--max-abs-after r,400.0: T must be within the run, 0 to 300.0 s"),

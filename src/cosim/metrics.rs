@@ -227,7 +227,7 @@ impl Measure {
     pub fn finish(self, loop_time: std::time::Duration) -> Result<Metrics, String> {
         let m = self.m;
         let (a, b) = m.rms_window;
-        let rms = self.rms.value().ok_or_else(|| format!("--rms-window {a},{b} holds no communication point"))?;
+        let rms = self.rms.value().ok_or_else(|| format!("--rms-window {a},{b} holds no communication point (the run: 0 to {:?} s)", self.last_t))?;
         let n_bins = ((self.last_t / m.envelope_bin).ceil() as usize).max(1);
         let [tau_u, tau_r, distance] = self.envelope.map(|mut e| {
             e.resize(e.len().max(n_bins), 0.0);
