@@ -118,12 +118,20 @@ const H_MAX: f64 = 0.01;
 const TOL: f64 = 1e-6;
 
 /// The shortest internal step, as a fraction of h_max: a step this short is taken whatever its
-/// error estimate, which bounds a communication step's work at 16 internal steps per h_max.
+/// error estimate, which bounds a communication step's work at 16 internal steps per h_max
+/// (and [`SWITCH_RETRIES_PER_H_MAX`] more).
 const H_MIN_FRACTION: f64 = 1.0 / 16.0;
 
 /// The shortest step that [`UuvController::advance`] takes to a switch of the law, as a
 /// fraction of h_max: closer than that, a switch is stepped across.
 const H_SWITCH_FRACTION: f64 = 1e-3;
+
+/// How many steps a communication step may take again to land on a switch of the law, per
+/// h_max of its length (at least one h_max): beyond that, switches are stepped across under
+/// the error control alone. A law that chatters (a switch crossed back and forth on every
+/// step, as a very stiff filter gain makes it) would otherwise cost up to 1000 internal steps
+/// per h_max; the scenarios never use this budget up.
+const SWITCH_RETRIES_PER_H_MAX: f64 = 16.0;
 
 fn gains(v: &Values) -> Gains {
     let g = |var: V| v.get(var.idx());
@@ -229,6 +237,8 @@ impl UuvController {
     }
 
     fn rate(&self, inputs: &Inputs, x: &StateVector, t: f64) -> Result<Rate, ModelError> {
+        #[cfg(test)]
+        tests::EVALUATIONS.with(|n| n.set(n.get() + 1));
         self.with_output(inputs, x, t, |out| self.rate_of(inputs, out))
     }
 
@@ -246,7 +256,9 @@ impl UuvController {
     /// switch ([`Controller::switches`]); there it is only continuous, which an error estimate
     /// of this kind does not see. So a step in which a switch changes sign (at any stage) is
     /// taken again up to the secant estimate of the crossing (down to h_max / 1000), and the
-    /// next step starts there with the step size of before. Most communication steps take one
+    /// next step starts there with the step size of before; at most
+    /// [`SWITCH_RETRIES_PER_H_MAX`] such retakes per h_max of the communication step, so that
+    /// the retakes cost at most 16 internal steps per h_max whatever the law does. Most communication steps take one
     /// internal step, four evaluations of the law; the start, where the switches are, takes
     /// short ones.
     #[allow(clippy::too_many_arguments)]
@@ -255,6 +267,7 @@ impl UuvController {
         // `done` of the communication step so far: the first step sees all of h as what remains.
         let (mut done, mut x, mut k1, mut dt) = (0.0, self.x, *first, h.min(h_max));
         let mut resume = None;
+        let mut retries = (SWITCH_RETRIES_PER_H_MAX * (h / h_max).ceil().max(1.0)).min(u32::MAX as f64) as u32;
         loop {
             let remaining = h - done;
             let last = dt >= remaining;
@@ -271,7 +284,8 @@ impl UuvController {
             let k5 = self.rate(&at(next), &y, next)?;
             let side = k1.side();
             let switched = [&k2, &k3, &k4, &k5].iter().fold(0, |m, k| m | (k.side() ^ side));
-            if switched != 0 && dt > h_switch {
+            if switched != 0 && dt > h_switch && retries > 0 {
+                retries -= 1;
                 // Up to the first switch that changed sign by the end (the secant of each), or
                 // to the middle of the step where one changed at a stage only.
                 let at_end = k5.side() ^ side;
@@ -426,5 +440,39 @@ submarine's position and heading only, backstepping for the underactuated UUV, R
         }
         self.x = x;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::cell::Cell;
+
+    thread_local! {
+        /// The evaluations of the law's right-hand side on this thread.
+        pub static EVALUATIONS: Cell<u64> = const { Cell::new(0) };
+    }
+
+    /// A filter gain k_1 of 437,090 (the paper's is 5) makes the law chatter across its
+    /// switches on every internal step: the retakes to a switch stay within their budget, so a
+    /// communication step of 0.5 s at h_max = 2.27 ms costs at most 32 internal steps of five
+    /// evaluations per h_max (it took 10^6 evaluations, two seconds, without the budget).
+    #[test]
+    fn a_chattering_law_costs_a_bounded_number_of_evaluations() {
+        let mut v = Values::start(V::ALL);
+        for (var, x) in [(V::k1, 437089.98), (V::k9, 0.00945), (V::k10, 0.0186), (V::I_z, 13.98), (V::X_udot, -82.64), (V::N_r, 122.26), (V::b_3, 13.93), (V::b_4, 86.87), (V::h_max, 0.0022661)] {
+            v.set(var.idx(), x);
+        }
+        let mut m = UuvController::new();
+        m.initialize(&mut v, 0.0).unwrap();
+        m.do_step(&mut v, 0.0, 0.5).unwrap();
+        for (var, x) in [(V::x_r, 0.342), (V::psi_r, -3.381), (V::u, -7.111), (V::v, 4.710), (V::r, 0.0)] {
+            v.set(var.idx(), x);
+        }
+        EVALUATIONS.with(|n| n.set(0));
+        let result = m.do_step(&mut v, 0.5, 0.5);
+        let evaluations = EVALUATIONS.with(Cell::get);
+        let per_h_max = (0.5f64 / 0.0022661).ceil();
+        assert!(evaluations as f64 <= 5.0 * 32.0 * per_h_max + 10.0, "{evaluations} evaluations, {result:?}");
     }
 }
