@@ -90,7 +90,7 @@ fn main() -> ExitCode {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::FAILURE,
         Err(message) => {
-            eprintln!("cosim: {message}");
+            eprintln!("cosim: {}", uuv_fmi::message::one_line(&message));
             ExitCode::FAILURE
         }
     }

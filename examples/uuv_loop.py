@@ -333,7 +333,14 @@ class _Unit:
         if missing:
             raise LoopError(f"{label} ({self.md.modelName}) has no variable(s) {missing} (--connect)")
         renamed = {theirs: ours for ours, theirs in self.names.items()}
-        self.vars = {renamed.get(name, name): v for name, v in own.items()}
+        self.vars = {}
+        for name, v in own.items():
+            ours = renamed.get(name, name)
+            if ours in self.vars:
+                first = next(n for n in own if renamed.get(n, n) == ours)
+                raise LoopError(f"{label} ({self.md.modelName}): its {first!r} and {name!r} would both be the loop's {ours!r} "
+                                f"(a name left out of --connect stands for itself): map {ours!r} as well")
+            self.vars[ours] = v
         self.instance_name = f"{label}#{next(_INSTANCES)}"
         self.log = _LOGS.setdefault(self.instance_name, collections.deque(maxlen=8))
         self.t = float("nan")

@@ -11,6 +11,7 @@
 //! - [`system`]: the closed loops and scenarios of examples/scenarios.json, declared once;
 //!   [`wiring`]: a loop bound to its FMUs' variables, checked; [`grid`]: the one rule for a
 //!   run's step and stop time;
+//! - [`message`]: error and log lines made safe to print (one line, bounded);
 //! - [`zip`]: the stored-entry ZIP archives that fmu-build writes and the importer reads;
 //! - [`models`]: the models, plain Rust, testable without FMI;
 //! - [`controller`]: the paper's guidance, backstepping and RBF law and the practical law,
@@ -33,6 +34,7 @@ pub mod fmu;
 pub mod gnc;
 pub mod grid;
 pub mod hull;
+pub mod message;
 pub mod models;
 pub mod numerics;
 pub mod system;

@@ -61,7 +61,8 @@ pub fn own<'a>(names: &'a [(String, String)], ours: &'a str) -> &'a str {
 /// The name map of `hull`, a hull of one's own in the plant's place of `lp`, checked: each of
 /// its names (theirs) a variable of the hull, each of the loop's (ours) a variable of the loop's
 /// plant, and neither named twice (two of the hull's variables for one of the plant's would
-/// leave one unused; one for two would read it twice).
+/// leave one unused; one for two would read it twice), also by a name left out of the map,
+/// which stands for itself (`--connect u=x` alone makes the hull's u both x and u).
 pub fn check_hull(lp: &Loop, hull: &Bound) -> Result<(), String> {
     let plant = lp.unit(Role::Plant);
     let declared = crate::models::declared(plant).ok_or_else(|| format!("the loop's plant {plant} is no model of this project"))?;
@@ -78,6 +79,13 @@ pub fn check_hull(lp: &Loop, hull: &Bound) -> Result<(), String> {
         }
         if let Some((other, _)) = hull.names[..i].iter().find(|(_, t)| t == theirs) {
             return Err(format!("--connect {theirs}={other} and {pair}: {}'s {theirs:?} for two of {plant}'s variables", hull.name));
+        }
+        // A name the map leaves out stands for itself: the hull's `theirs` would be both.
+        if theirs != ours && declared.iter().any(|v| v.name == theirs) && !hull.names.iter().any(|(o, _)| o == theirs) {
+            return Err(format!(
+                "{pair}: {}'s {theirs:?} for {plant}'s {ours:?} and, left out of the map, for its {theirs:?} too; map {theirs} as well (--connect THEIRS={theirs})",
+                hull.name
+            ));
         }
     }
     Ok(())
@@ -135,11 +143,13 @@ mod tests {
             check_hull(lp, &Bound { name: "Hull", ports: &ports, names: &names })
         };
         assert_eq!(check(&["north=x", "count=y", "a=b=tau_u"]), Ok(()));
+        assert_eq!(check(&["north=x", "psi=y", "count=psi"]), Ok(()), "psi mapped too");
         let refused = [
             (&["NOSUCH=x"][..], r#"Hull has no variable "NOSUCH" (--connect NOSUCH=x)"#),
             (&["north=NOSUCH"], r#"--connect north=NOSUCH: UuvPlant has no variable "NOSUCH" for the hull's "north" to stand for"#),
             (&["north=x", "count=x"], r#"--connect north=x and --connect count=x: two of Hull's variables for UuvPlant's "x""#),
             (&["north=x", "north=y"], r#"--connect north=x and --connect north=y: Hull's "north" for two of UuvPlant's variables"#),
+            (&["north=x", "psi=y"], r#"--connect psi=y: Hull's "psi" for UuvPlant's "y" and, left out of the map, for its "psi" too; map psi as well (--connect THEIRS=psi)"#),
         ];
         for (pairs, message) in refused {
             assert_eq!(check(pairs), Err(message.to_string()), "{pairs:?}");

@@ -227,6 +227,9 @@ def test_the_master_refuses_the_hulls_fmu_build_refuses(cosim, dist_dir, tmp_pat
         (fine, ["north=x", "psi=NOSUCH"], '--connect psi=NOSUCH: UuvPlant has no variable "NOSUCH" for the hull\'s "psi" to stand for'),
         (fine, ["north=x", "y=x"], '--connect north=x and --connect y=x: two of MyHull\'s variables for UuvPlant\'s "x"'),
         (fine, ["north=x", "north=y"], '--connect north=x and --connect north=y: MyHull\'s "north" for two of UuvPlant\'s variables'),
+        (fine, ["north=x", "u=y"], '--connect u=y: MyHull\'s "u" for UuvPlant\'s "y" and, left out of the map, for its "u" too; '
+                                   'map u as well (--connect THEIRS=u)'),
+        (fine, ["north=x", "new\nline=y"], 'MyHull has no variable "new\\nline" (--connect new\\nline=y)'),
     ]
     for hull, pairs, message in cases:
         connect = [a for pair in pairs for a in ("--connect", pair)]

@@ -23,6 +23,7 @@ ALLOWED = {
     "zip": set(),
     "system": {"grid"},
     "grid": set(),
+    "message": set(),
     "wiring": {"fmu", "models", "system"},
     "numerics": set(),
     "gnc": set(),

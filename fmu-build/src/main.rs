@@ -164,7 +164,7 @@ fn run() -> Result<(), String> {
         println!("{}", path.display());
     }
     if let Err(e) = check_descriptions(&root) {
-        eprintln!("fmu-build: warning: modelDescription/ {e}");
+        eprintln!("fmu-build: warning: modelDescription/ {}", uuv_fmi::message::one_line(&e));
     }
     Ok(())
 }
@@ -173,7 +173,7 @@ fn main() -> ExitCode {
     match run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("fmu-build: {e}");
+            eprintln!("fmu-build: {}", uuv_fmi::message::one_line(&e));
             ExitCode::FAILURE
         }
     }

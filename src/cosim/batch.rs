@@ -21,6 +21,7 @@ use serde::Serialize;
 use super::cli::{self, Options};
 use super::master::Fmus;
 use super::metrics;
+use crate::message::one_line;
 
 /// The line a failed run prints in its place.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -55,8 +56,9 @@ where
     if let Some(csv) = &common.csv {
         return Err(format!("--csv {} on the common command line of the batch: every run would write it; give each line its own", csv.display()));
     }
-    let (mut fmus, mut failed) = (Fmus::default(), 0);
+    let (mut fmus, mut failed, mut runs) = (Fmus::default(), 0, 0);
     for (i, line) in input.lines().enumerate() {
+        runs += 1;
         let line = line.map_err(|e| format!("--batch {source}: line {}: {e}", i + 1))?;
         let prefix = format!("cosim: run {}: ", i + 1);
         let result = parse_line(&line).and_then(|extra| {
@@ -67,11 +69,15 @@ where
             Ok(text) => text,
             Err(error) => {
                 failed += 1;
+                let error = one_line(&error);
                 let _ = writeln!(log, "{prefix}{error}");
                 metrics::json_line(&Failed { failed: true, run: i + 1, error })?
             }
         };
         writeln!(out, "{text}").and_then(|()| out.flush()).map_err(|e| format!("standard output: {e}"))?;
+    }
+    if runs == 0 {
+        return Err(format!("--batch {source}: no line, so no run"));
     }
     Ok(failed)
 }
@@ -141,6 +147,22 @@ mod tests {
         assert!(lines[6].contains(r#""run":7"#) && lines[6].contains("MotherSubmarine.fmu is missing"), "the batch goes on: {}", lines[6]);
         let log = String::from_utf8(log).unwrap();
         assert!(log.starts_with("cosim: run 1: --stop: \"x\" is not a number\ncosim: run 2: not a JSON list"), "{log}");
+    }
+
+    #[test]
+    fn an_empty_batch_is_an_error_and_every_message_is_one_bounded_line() {
+        let d = Declaration::repository().expect("examples/scenarios.json");
+        let parse = |a: &[String]| Options::parse(a, &d, PathBuf::from("/nonexistent"));
+        let common = args(&["--quiet", "--stop", "1", "--batch", "-"]);
+        let (mut out, mut log) = (Vec::new(), Vec::new());
+        assert_eq!(run(&common, parse, "".as_bytes(), &mut out, &mut log), Err("--batch -: no line, so no run".into()));
+        let huge = format!("[\"--set\", \"rudder.x={}\"]\n[\"--set\", \"rud\\nder.x=1\"]\n", "9".repeat(1 << 20));
+        assert_eq!(run(&common, parse, huge.as_bytes(), &mut out, &mut log), Ok(2));
+        let log = String::from_utf8(log).unwrap();
+        let lines: Vec<&str> = log.lines().collect();
+        assert_eq!(lines.len(), 2, "{}", &log[..log.len().min(300)]);
+        assert!(lines.iter().all(|l| l.len() < 2 * crate::message::MAX_CHARS), "bounded");
+        assert!(lines[0].contains("characters left out") && lines[1].contains(r"rud\nder"), "{lines:?}");
     }
 
     #[test]

@@ -10,6 +10,7 @@ use super::csv::CsvFile;
 use super::master::{self, Fmus, Record, Run, Setup, Sink};
 use super::metrics::{self, Diverged, DistanceSummary, Measure, Settings};
 use crate::grid::{self, MAX_STEPS};
+use crate::message::one_line;
 use crate::system::{Declaration, ROLES};
 
 pub const USAGE: &str = "usage: cosim [--scenario NAME] [--loop NAME] [--set target|plant|controller.NAME=VALUE]... \
@@ -266,7 +267,8 @@ pub fn run(o: &Options, fmus: &mut Fmus, log: &mut dyn Write, prefix: &str) -> R
     if !o.quiet {
         for ((role, path), overrides) in ROLES.iter().zip(&paths).zip(&o.setup.overrides) {
             let set: Vec<String> = overrides.iter().map(|(n, v)| format!("{n}={v}")).collect();
-            let _ = writeln!(log, "{prefix}{} {}: {}", role.name(), path.display(), if set.is_empty() { "defaults".into() } else { set.join(" ") });
+            let set = if set.is_empty() { "defaults".into() } else { set.join(" ") };
+            let _ = writeln!(log, "{prefix}{}", one_line(&format!("{} {}: {set}", role.name(), path.display())));
         }
     }
     let loaded = fmus.get(&paths)?;
@@ -282,7 +284,7 @@ pub fn run(o: &Options, fmus: &mut Fmus, log: &mut dyn Write, prefix: &str) -> R
     }
     if !o.quiet {
         for w in &run.warnings {
-            let _ = writeln!(log, "{prefix}{w}");
+            let _ = writeln!(log, "{prefix}{}", one_line(w));
         }
     }
     // A diverged run leaves no CSV.
