@@ -282,7 +282,9 @@ fn estimate_only(o: &Options, seed: i32, csv: Option<&str>) -> Result<[f64; 4], 
         }
         state = law.advance(&out, h);
         if k < n {
+            // MotherSubmarine defers its step to the read after it, as through the FMI layer.
             target.do_step(&mut target_values, t, h).map_err(|e| e.message().to_string())?;
+            target.outputs_after_step(&mut target_values, t + h).map_err(|e| e.message().to_string())?;
         }
     }
     if jumps[4] > 0.0 {

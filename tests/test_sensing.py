@@ -81,3 +81,18 @@ def test_the_docs_hold_the_generated_map():
     for key, _, _ in sensing.CASES:
         assert f"figures/sensing_{key}.png" in block
         assert (REPO / "docs" / "figures" / f"sensing_{key}.png").is_file()
+
+
+def test_the_estimate_study_reproduces_the_documented_figures(dist):
+    """`acoustic_study estimate` (the submarine, the estimator and the reference alone) gives the
+    figures docs/uuv-controller.md quotes: the estimate 0.49 m and the reference 0.59 m RMS off the
+    figure over 100-300 s, seeds 1-5 (4 and 5 losing fixes)."""
+    subprocess.run(["cargo", "build", "-q", "--release", "--example", "acoustic_study"], cwd=REPO, check=True, timeout=1800)
+    out = subprocess.run([str(REPO / "target" / "release" / "examples" / "acoustic_study"), "estimate", "--seeds", "1,2,3,4,5", "--lossy", "4,5"],
+                         cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    last = out.stdout.strip().splitlines()[-1]
+    assert last.startswith("mean/worst: estimate "), last
+    estimate, reference = (float(part.split()[-2].split("/")[0]) for part in last.removeprefix("mean/worst: ").split(", "))
+    doc = (REPO / "docs" / "uuv-controller.md").read_text()
+    assert f"{reference:.2f} m RMS off the\nfigure (the estimate {estimate:.2f} m" in doc, (estimate, reference)
