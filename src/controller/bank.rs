@@ -124,6 +124,26 @@ impl Bank {
         w.map(|x| x / total)
     }
 
+    /// The variance of the position estimate at the newest fix (m^2, the mean of the two axes):
+    /// the polynomial members' variances and the spread of their positions, weighed by their
+    /// weights among them (the coordinated turn, whose state is not a position, left out; it
+    /// agrees with them where it weighs in). None before the first fix.
+    pub fn position_variance(&self) -> Option<f64> {
+        let polys = self.polynomials.as_ref()?;
+        let w = self.weights();
+        let total: f64 = w[..POLYNOMIALS].iter().sum();
+        let weight = |j: usize| if total > 0.0 { w[j] / total } else { 1.0 / POLYNOMIALS as f64 };
+        let mean: Vector2<f64> = (0..POLYNOMIALS).map(|j| Vector2::new(polys[j][0].s[0], polys[j][1].s[0]) * weight(j)).sum();
+        let var = (0..POLYNOMIALS)
+            .map(|j| {
+                let [x, y] = &polys[j];
+                let spread = (Vector2::new(x.s[0], y.s[0]) - mean).norm_squared();
+                weight(j) * (0.5 * (x.p[(0, 0)] + y.p[(0, 0)]) + 0.5 * spread)
+            })
+            .sum();
+        Some(var)
+    }
+
     /// The estimate at time t >= the newest fix (an earlier time is taken as that time).
     pub fn at(&self, t: f64) -> Option<TargetEstimate> {
         let polys = self.polynomials.as_ref()?;

@@ -125,6 +125,12 @@ impl Estimator {
         }
     }
 
+    /// The variance of the position estimate at the newest fix, the mean of the two axes (m^2;
+    /// None before the first fix).
+    pub fn position_variance(&self) -> Option<f64> {
+        self.axes.as_ref().map(|[x, y]| 0.5 * (x.p[(0, 0)] + y.p[(0, 0)]))
+    }
+
     /// The estimate at time `t` (a prediction from the newest fix; `None` before the first).
     /// A time before the newest fix is treated as that time (the practical law refuses fix
     /// time stamps later than the current time, so it does not happen there).

@@ -72,6 +72,18 @@ pub struct PracticalGains {
     /// Actuator limits.
     pub tau_u_max: f64,
     pub tau_r_max: f64,
+    /// kappa: the share of tau_r_max that the nominal model's sway-yaw (Munk) moment
+    /// (m22 - m11) u v may take; the surge speed and the yaw rate the law asks for are bounded
+    /// so that it stays inside, and the rest of tau_r_max is left to steer (see
+    /// [`Practical::yaw_authority`]).
+    pub yaw_margin: f64,
+    /// s_0: the standard deviation of the estimate's position at which the law pursues it with
+    /// half its weight ([`Practical::pursuit`]) (m).
+    pub sigma_pursuit: f64,
+    /// The catch-up margin: u_d <= |v_t| + u_catch, v_t the velocity of the reference the law
+    /// follows (the estimate's, with fixes through the smooth correction, so that no fix steps u_d)
+    /// (m/s).
+    pub u_catch: f64,
     /// How the target arrives: false, a sample of its position at every communication point
     /// (no time stamps); true, time-stamped fixes (`Sample::t_fix`, negative before the first).
     pub fixes: bool,
@@ -111,6 +123,9 @@ impl PracticalGains {
         t_beta: 2.0,
         tau_u_max: 8000.0,
         tau_r_max: 2100.0,
+        yaw_margin: 0.8,
+        u_catch: 1.0,
+        sigma_pursuit: 0.1,
         fixes: false,
         omega_cross: 2.0,
         omega_along: 3.0,
@@ -137,6 +152,9 @@ impl PracticalGains {
             self.t_beta,
             self.tau_u_max,
             self.tau_r_max,
+            self.yaw_margin,
+            self.u_catch,
+            self.sigma_pursuit,
             self.estimator.q,
             self.estimator.fix_sigma,
             self.estimator.r_psd,
@@ -155,6 +173,9 @@ impl PracticalGains {
 /// With fixes, the reference's correction starts at this fix: before it the estimator is still
 /// converging from its prior, and its jumps are not the noise of converged fixes.
 const SETTLE_FIXES: u64 = 10;
+
+/// The time constant (s) of the low-pass filter through which the pursuit's weight comes in.
+pub const PURSUIT_T: f64 = 10.0;
 
 /// The largest |v / |w|| used in psi_d = chi_d - asin(v / |w|).
 const SIDESLIP_MAX: f64 = 0.7;
@@ -190,6 +211,10 @@ pub struct PracticalState {
     pub b_r: f64,
     /// beta_f: the low-passed sideslip that psi_d compensates (rad).
     pub beta_f: f64,
+    /// lambda_f: the weight of the pursuit ([`Practical::pursuit`]) low-passed with
+    /// [`PURSUIT_T`], so that a fix, which changes the estimate's variance at once, steps no
+    /// force.
+    pub lambda_f: f64,
 }
 
 impl PracticalState {
@@ -202,9 +227,10 @@ impl PracticalState {
         b_u: 0.0,
         b_r: 0.0,
         beta_f: 0.0,
+        lambda_f: 1.0,
     };
 
-    const TAIL: usize = 5 + 2 * Correction::LEN;
+    const TAIL: usize = 6 + 2 * Correction::LEN;
     pub const LEN: usize = Estimator::LEN + Bank::LEN + Self::TAIL;
 
     pub fn to_array(&self) -> [f64; Self::LEN] {
@@ -214,7 +240,8 @@ impl PracticalState {
         out[n..m].copy_from_slice(&self.bank.to_array());
         out[m..m + 5].copy_from_slice(&[self.zeta[0], self.zeta[1], self.b_u, self.b_r, self.beta_f]);
         out[m + 5..m + 5 + Correction::LEN].copy_from_slice(&self.cross.to_array());
-        out[m + 5 + Correction::LEN..].copy_from_slice(&self.along.to_array());
+        out[m + 5 + Correction::LEN..m + 5 + 2 * Correction::LEN].copy_from_slice(&self.along.to_array());
+        out[Self::LEN - 1] = self.lambda_f;
         out
     }
 
@@ -239,6 +266,7 @@ impl PracticalState {
             b_u: t[2],
             b_r: t[3],
             beta_f: t[4],
+            lambda_f: v[Self::LEN - 1],
         }
     }
 
@@ -248,7 +276,7 @@ impl PracticalState {
             && self.cross.is_finite()
             && self.along.is_finite()
             && self.zeta.iter().all(|v| v.is_finite())
-            && [self.b_u, self.b_r, self.beta_f].iter().all(|v| v.is_finite())
+            && [self.b_u, self.b_r, self.beta_f, self.lambda_f].iter().all(|v| v.is_finite())
     }
 }
 
@@ -302,6 +330,8 @@ pub struct PracticalOutput {
     pub b_r_dot: f64,
     /// The sideslip asin(v / |w|) that beta_f follows (None before the first fix).
     pub beta: Option<f64>,
+    /// The weight of the pursuit that lambda_f follows.
+    pub lambda: f64,
 }
 
 /// The practical controller: gains and the nominal model (Table 1 by default).
@@ -361,6 +391,51 @@ impl Practical {
 
     pub fn gains(&self) -> &PracticalGains {
         &self.gains
+    }
+
+    /// Not in the paper: lambda = s_0^2 / (s_0^2 + s_p^2) in (0, 1], the weight with which the
+    /// law pursues its estimate: s_p^2 the variance of the estimate's position at its newest
+    /// sample or fix ([`Estimator::position_variance`], [`Bank::position_variance`]), s_0 =
+    /// `sigma_pursuit`. 1 before the first fix. The law uses it low-passed (lambda_f, time
+    /// constant [`PURSUIT_T`]): k_i lambda_f for the integral's gain, k_psi (1 + lambda_f) / 2
+    /// for the heading's and lambda_f beta_f for the sideslip it compensates.
+    pub fn pursuit(&self, state: &PracticalState) -> f64 {
+        let g = &self.gains;
+        let var = if g.fixes { state.bank.position_variance() } else { state.estimator.position_variance() };
+        let s0 = g.sigma_pursuit * g.sigma_pursuit;
+        match var {
+            Some(v) if v.is_finite() && v >= 0.0 => s0 / (s0 + v),
+            _ => 1.0,
+        }
+    }
+
+    /// Not in the paper: the yaw authority. The yaw equation (2) carries the sway-yaw (Munk)
+    /// moment (m11 - m22) u v, which turns the vehicle further into its sideslip where
+    /// m22 > m11 (Table 1: 50 kg, the bare hull directionally unstable): the law cancels it
+    /// through tau_r, and where it outgrows tau_r_max the yaw departs (r runs against r_d with
+    /// tau_r at its limit). With B = yaw_margin tau_r_max and dm = m22 - m11 of the nominal
+    /// model, the law keeps |dm u v| <= B by bounding what drives it:
+    ///
+    /// - the surge speed at the measured sideslip: u_auth = B / (dm |v|);
+    /// - the yaw rate at the measured speed, through the steady sideslip of a turn at r
+    ///   (eq. (2) with v' = 0: d22(v_ss) v_ss = m11 |u| r): the sideslip may reach
+    ///   v_max = B / (dm |u|), so r_auth = d22(v_max) v_max / (m11 |u|).
+    ///
+    /// (u_auth, r_auth); both infinite where dm <= 0 (the moment stabilises) or where the
+    /// nominal model has no sway damping to hold a sideslip with.
+    pub fn yaw_authority(&self, u: f64, v: f64) -> (f64, f64) {
+        let (g, p) = (&self.gains, &self.model);
+        let dm = p.m22() - p.m11();
+        if !(dm > 0.0) {
+            return (f64::INFINITY, f64::INFINITY);
+        }
+        let budget = g.yaw_margin * g.tau_r_max;
+        let u_auth = budget / (dm * v.abs().max(1e-9));
+        let speed = u.abs().max(g.u_min);
+        let v_max = budget / (dm * speed);
+        let d22 = p.d22(v_max);
+        let r_auth = if d22 > 0.0 { d22 * v_max / (p.m11() * speed) } else { f64::INFINITY };
+        (u_auth, r_auth)
     }
 
     /// The constant-acceleration filter with the sample of time `t` used (samples at every
@@ -443,6 +518,7 @@ impl Practical {
                 b_u_dot: 0.0,
                 b_r_dot: 0.0,
                 beta: None,
+                lambda: self.pursuit(&state_now),
             });
         };
         let target = if g.fixes {
@@ -470,8 +546,17 @@ impl Practical {
         let outward = state.zeta.norm() >= bound && state.zeta.dot(&e) > 0.0;
         let zeta_weight = if outward { 0.0 } else { integral_weight(e.norm(), g.e_0) };
         let zeta_dot = e * zeta_weight;
-        let w = target.v - sig * g.k_p - state.zeta * g.k_i;
-        let w_dot = target.a - dsig * e_dot * g.k_p - zeta_dot * g.k_i;
+        // How hard to pursue: lambda_f, lambda = s_0^2 / (s_0^2 + s_p^2) low-passed, s_p the
+        // standard deviation of the estimate's position at its newest sample or fix and s_0 =
+        // sigma_pursuit. About 1
+        // with samples at every point (s_p of millimetres): the law as tuned on a clean target;
+        // with acoustic fixes it falls with their noise, rate and losses, and with it the
+        // integral's share of w, the heading gain and the sideslip compensation, each of which
+        // turns the fixes' noise into yaw (see `pursuit`).
+        let lambda = state.lambda_f;
+        let k_i = g.k_i * lambda;
+        let w = target.v - sig * g.k_p - state.zeta * k_i;
+        let w_dot = target.a - dsig * e_dot * g.k_p - zeta_dot * k_i;
 
         // Course and heading: chi_d of w, psi_d = chi_d - beta_f (forward branch), where beta_f
         // is the sideslip asin(v / |w|) low-passed with t_beta. Not the sideslip itself: v
@@ -483,20 +568,32 @@ impl Practical {
         let chi_d_dot = (w[0] * w_dot[1] - w[1] * w_dot[0]) / (speed * speed);
         let beta = (v / speed).clamp(-SIDESLIP_MAX, SIDESLIP_MAX).asin();
         let beta_f_dot = (beta - state.beta_f) / g.t_beta;
-        let psi_d = chi_d - state.beta_f;
-        let psi_d_dot = chi_d_dot - beta_f_dot;
+        let psi_d = chi_d - state.beta_f * lambda;
+        let psi_d_dot = chi_d_dot - beta_f_dot * lambda;
         let psi_e = ssa(psi - psi_d);
 
-        // Surge: u_d = the body-x component of w (not negative), and its rate.
+        // Surge: u_d = the body-x component of w (not negative), and its rate, bounded smoothly
+        // by what the yaw can hold: the catch-up margin over the reference's speed and the
+        // speed at which the measured sideslip's sway-yaw moment would take the yaw margin.
+        let (u_auth, r_auth) = self.yaw_authority(u, v);
+        let u_d_max = (target.v.norm() + g.u_catch).min(u_auth);
         let u_d_raw = w.dot(&heading);
-        let (u_d, u_d_dot) = if u_d_raw > 0.0 { (u_d_raw, w_dot.dot(&heading) + w.dot(&starboard) * r) } else { (0.0, 0.0) };
+        let (u_d, u_d_dot) = if u_d_raw > 0.0 {
+            let (u_d, slope) = smooth_bound(u_d_raw, u_d_max);
+            (u_d, (w_dot.dot(&heading) + w.dot(&starboard) * r) * slope)
+        } else {
+            (0.0, 0.0)
+        };
         let u_e = u - u_d;
 
-        // Yaw: r_d = psi_d' - k_psi psi~, bounded smoothly by r_max; r_d' along the measured r
-        // (psi_d'' left out) through the bound's slope, so that r_d' is continuous too.
-        let r_d_raw = psi_d_dot - g.k_psi * psi_e;
-        let (r_d, slope) = smooth_bound(r_d_raw, g.r_max);
-        let r_d_dot = -g.k_psi * (r - psi_d_dot) * slope;
+        // Yaw: r_d = psi_d' - k_psi psi~, bounded smoothly by r_max and by the turn rate whose
+        // steady sideslip the yaw can hold at this speed; r_d' along the measured r (psi_d''
+        // left out) through the bound's slope, so that r_d' is continuous too.
+        let r_d_max = g.r_max.min(r_auth);
+        let k_psi = g.k_psi * 0.5 * (1.0 + lambda);
+        let r_d_raw = psi_d_dot - k_psi * psi_e;
+        let (r_d, slope) = smooth_bound(r_d_raw, r_d_max);
+        let r_d_dot = -k_psi * (r - psi_d_dot) * slope;
         let r_e = r - r_d;
 
         // Backstepping through the nominal model (eq. (23), (31) with the paper's terms) plus
@@ -539,7 +636,7 @@ impl Practical {
             tau_r_raw,
             zeta_weight,
         };
-        Ok(PracticalOutput { tau_u, tau_r, state: state_now, signals, zeta_dot, b_u_dot, b_r_dot, beta: Some(beta) })
+        Ok(PracticalOutput { tau_u, tau_r, state: state_now, signals, zeta_dot, b_u_dot, b_r_dot, beta: Some(beta), lambda: self.pursuit(&state_now) })
     }
 
     /// The state at t + h from the evaluation at t: the estimator with the sample used (its
@@ -559,6 +656,8 @@ impl Practical {
         }
         next.b_u = (next.b_u + out.b_u_dot * h).clamp(-g.b_u_max, g.b_u_max);
         next.b_r = (next.b_r + out.b_r_dot * h).clamp(-g.b_r_max, g.b_r_max);
+        // lambda_f' = (lambda - lambda_f) / PURSUIT_T, lambda held: exact over the step.
+        next.lambda_f = out.lambda + (next.lambda_f - out.lambda) * (-h / PURSUIT_T).exp();
         // beta_f' = (beta - beta_f) / t_beta with beta held: exact over the step.
         if let Some(beta) = out.beta {
             next.beta_f = beta + (next.beta_f - beta) * (-h / g.t_beta).exp();

@@ -54,7 +54,7 @@ variables! {
         k_r = Variable::real("Yaw-rate gain k_r in tau_r = m33 (r_d' - k_r r_e) + ...").parameter(4.0).unit(PER_S).min(0.0),
         gamma_r = Variable::real("Yaw integral gain, b_r' = -gamma_r r_e").parameter(320.0).unit(KG_M2_PER_S2).min(0.0),
         b_r_max = Variable::real("Bound on the yaw integral compensation |b_r|").parameter(1000.0).unit(N_M).min(0.0),
-        r_max = Variable::real("Bound on the commanded yaw rate |r_d|").parameter(0.5).unit(RAD_PER_S).min(0.0),
+        r_max = Variable::real("Bound on the commanded yaw rate |r_d| (also bounded by the yaw authority, see yaw_margin)").parameter(PG.r_max).unit(RAD_PER_S).min(0.0),
         u_min = Variable::real("Below this speed of w, divisions by |w| use it instead").parameter(0.2).unit(M_PER_S).min(0.0),
         t_beta = Variable::real("Time constant of the low-pass filter on the sideslip asin(v/|w|) that psi_d compensates").parameter(2.0).unit(S).min(0.0),
         tau_u_max = Variable::real("Actuator limit |tau_u| <= tau_u_max").parameter(8000.0).unit(N).min(0.0),
@@ -102,6 +102,9 @@ variables! {
         r_d_dot = Variable::real("Diagnostic: r_d' as used in tau_r, -k_psi (r - psi_d')").output().unit(RAD_PER_S2).depends_on(INPUTS),
         b_u = Variable::real("Diagnostic: the surge integral compensation b_u").output().unit(N).depends_on(INPUTS),
         b_r = Variable::real("Diagnostic: the yaw integral compensation b_r").output().unit(N_M).depends_on(INPUTS),
+        yaw_margin = Variable::real("Share of tau_r_max that the nominal model's sway-yaw moment (m22 - m11) u v may take: the surge speed and the yaw rate the law asks for are bounded to keep it inside (a large value leaves only the actuator limit)").parameter(PG.yaw_margin).min(0.0),
+        u_catch = Variable::real("Catch-up margin: the desired surge speed stays below the speed of the reference the law follows (x_dot_ref, y_dot_ref) plus u_catch").parameter(PG.u_catch).unit(M_PER_S).min(0.0),
+        sigma_pursuit = Variable::real("Standard deviation of the estimate's position at which the law pursues it with half its weight: the integral, the heading gain's upper half and the sideslip compensation are weighed by s_0^2 / (s_0^2 + s_p^2)").parameter(PG.sigma_pursuit).unit(M).min(0.0),
     }
 }
 
@@ -128,6 +131,9 @@ pub fn gains(v: &Values) -> PracticalGains {
         t_beta: g(V::t_beta),
         tau_u_max: g(V::tau_u_max),
         tau_r_max: g(V::tau_r_max),
+        yaw_margin: g(V::yaw_margin),
+        u_catch: g(V::u_catch),
+        sigma_pursuit: g(V::sigma_pursuit),
         fixes: v.get_int(V::target_input.idx()) == 1,
         omega_cross: g(V::omega_cross),
         omega_along: g(V::omega_along),

@@ -199,7 +199,7 @@ fn with_fixes_the_reference_does_not_jump_where_the_estimate_does() {
     let (r0, r1) = (before.target.unwrap(), after.target.unwrap());
     assert!((e1.p - e0.p).norm() > 0.05, "the estimate moved by {}", (e1.p - e0.p).norm());
     assert!((r1.p - r0.p).norm() < 1e-9 && (r1.v - r0.v).norm() < 1e-9 && (r1.a - r0.a).norm() < 1e-9);
-    assert!((after.tau_r_raw - before.tau_r_raw).abs() < 1e-6 && (after.tau_u_raw - before.tau_u_raw).abs() < 1e-6);
+    assert!((after.tau_r_raw - before.tau_r_raw).abs() < 1e-6 && (after.tau_u_raw - before.tau_u_raw).abs() < 1e-6, "{} {} / {} {} / {} {}", before.tau_r_raw, after.tau_r_raw, before.tau_u_raw, after.tau_u_raw, before.u_d, after.u_d);
     // Between fixes the reference's velocity and acceleration are its derivatives.
     let out = c.evaluate(&sample, &state, t).unwrap();
     let next = c.advance(&out, 0.01);
@@ -209,4 +209,77 @@ fn with_fixes_the_reference_does_not_jump_where_the_estimate_does() {
     assert!(((p.p - m.p) / (2.0 * h) - mid.v).norm() < 1e-7 && ((p.v - m.v) / (2.0 * h) - mid.a).norm() < 1e-7);
     // The state round-trips through numbers.
     assert_eq!(PracticalState::from_array(&next.to_array()), next);
+}
+
+#[test]
+fn the_yaw_authority_keeps_the_sway_yaw_moment_inside_its_share_of_tau_r_max() {
+    // Table 1: dm = m22 - m11 = 50 kg. With tau_r_max 100 N m and yaw_margin 0.8 the moment
+    // dm u v may take 80 N m.
+    let gains = PracticalGains { tau_r_max: 100.0, ..PracticalGains::default() };
+    let c = Practical::new(gains, NominalModel::TABLE_1).unwrap();
+    let p = NominalModel::TABLE_1;
+    let dm = p.m22() - p.m11();
+    let budget = 0.8 * 100.0;
+    for (u, v) in [(1.0, 0.2), (2.5, 0.6), (4.0, -1.5), (0.05, 0.0)] {
+        let (u_auth, r_auth) = c.yaw_authority(u, v);
+        assert!(dm * u_auth * f64::abs(v) <= budget * (1.0 + 1e-12), "u {u} v {v}: {u_auth}");
+        // The steady sideslip of a turn at r_auth, d22(v) v = m11 |u| r, is the one whose moment
+        // is the budget.
+        let speed = f64::max(u.abs(), 0.2);
+        let v_ss = budget / (dm * speed);
+        assert!((p.d22(v_ss) * v_ss - p.m11() * speed * r_auth).abs() < 1e-9 * p.m11() * speed * r_auth.max(1.0));
+    }
+    // The larger the speed, the less the vehicle may turn; the moment stabilising (m22 <= m11)
+    // or the margin large, nothing is bounded but by r_max.
+    assert!(c.yaw_authority(3.0, 0.0).1 < c.yaw_authority(1.5, 0.0).1);
+    let stable = NominalModel { y_vdot: -20.0, x_udot: -30.0, ..NominalModel::TABLE_1 };
+    let c2 = Practical::new(PracticalGains::default(), stable).unwrap();
+    assert_eq!(c2.yaw_authority(3.0, 1.0), (f64::INFINITY, f64::INFINITY));
+}
+
+#[test]
+fn a_vehicle_in_a_sideslip_behind_the_target_is_not_asked_to_sprint_or_to_turn_beyond_its_authority() {
+    // The target estimated at 2 m/s along x, the vehicle 20 m behind it
+    // with 1.2 m/s of sideslip at 4 m/s: without the bounds u_d would be the target's speed plus
+    // the whole catch-up of the kinematic loop, and r_d r_max.
+    let gains = PracticalGains { tau_r_max: 100.0, r_max: 0.5, ..PracticalGains::default() };
+    let c = Practical::new(gains, NominalModel::TABLE_1).unwrap();
+    let v_t = Vector2::new(2.0, 0.0);
+    let t = 60.0;
+    let state = converged(&c, v_t, t);
+    let sample = Sample { z: v_t * t, t_fix: t, eta: Vector3::new(2.0 * t - 20.0, 3.0, 0.6), nu: Vector3::new(4.0, 1.2, 0.0) };
+    let out = c.evaluate(&sample, &state, t).unwrap();
+    let (u_auth, r_auth) = c.yaw_authority(4.0, 1.2);
+    let s = out.signals;
+    assert!(s.u_d <= u_auth + 1e-9 && s.u_d <= 2.0 + c.gains.u_catch + 1e-9, "u_d {} u_auth {u_auth}", s.u_d);
+    assert!(s.r_d.abs() <= r_auth + 1e-12 && r_auth < 0.5, "r_d {} r_auth {r_auth}", s.r_d);
+    // And with the bounds off the same sample asks for both.
+    let off = Practical::new(PracticalGains { yaw_margin: 1e9, u_catch: 1e9, ..c.gains.clone() }, NominalModel::TABLE_1).unwrap();
+    let s_off = off.evaluate(&sample, &state, t).unwrap().signals;
+    assert!(s_off.u_d > s.u_d + 0.1 && s_off.r_d.abs() > r_auth, "{} {}", s_off.u_d, s_off.r_d);
+}
+
+#[test]
+fn the_law_pursues_a_clean_estimate_fully_and_a_noisy_one_less_hard() {
+    // Samples at every point: the filter's position is known to millimetres, lambda is 1 to
+    // a few parts in a thousand, and the law is the one tuned on the clean target.
+    let c = Practical::new(PracticalGains::default(), NominalModel::TABLE_1).unwrap();
+    let clean = converged(&c, Vector2::new(2.0, 0.0), 30.0);
+    assert!(c.pursuit(&clean) > 0.99, "{}", c.pursuit(&clean));
+    assert_eq!(c.pursuit(&PracticalState::START), 1.0);
+    // Fixes of +-0.5 m at 1 Hz: the bank's position is known to decimetres, lambda well below 1,
+    // and lower with noisier fixes.
+    let fixes = |sigma: f64| {
+        let mut g = PracticalGains { fixes: true, ..PracticalGains::default() };
+        g.bank.fix_sigma = sigma;
+        let c = Practical::new(g, NominalModel::TABLE_1).unwrap();
+        let (state, _) = on_fixes(&c, 60.0);
+        (c.pursuit(&state), state.bank.position_variance().unwrap())
+    };
+    let (l_1, var_1) = fixes(0.3);
+    let (l_2, var_2) = fixes(1.0);
+    assert!(var_1 > 1e-3 && var_2 > var_1, "{var_1} {var_2}");
+    assert!(l_1 < 0.7 && l_2 < l_1, "{l_1} {l_2}");
+    let s0 = 0.1f64 * 0.1;
+    assert!((l_2 - s0 / (s0 + var_2)).abs() < 1e-12);
 }
