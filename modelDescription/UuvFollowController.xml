@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="UuvFollowController" guid="{e4880c95-0f66-e159-2df8-37e173ddc3b0}" description="A practical tracking controller for the underactuated UUV of Xu, Wang, Zhang (2015), not in the paper: target estimate from position samples (a Kalman filter) or acoustic fixes (a bank of motion models, its jumps smoothed into the reference), saturated kinematic loop with integral action, bow-first heading, actuator limits" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="UuvFollowController" guid="{3a52bd73-af9c-3cd3-ed17-88000b0d908a}" description="A practical tracking controller for the underactuated UUV of Xu, Wang, Zhang (2015), not in the paper: target estimate from position samples (a Kalman filter) or acoustic fixes (a bank of motion models, its jumps smoothed into the reference), saturated kinematic loop with integral action, bow-first heading, actuator limits" version="1.0.0" generationTool="uuv-fmi 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="UuvFollowController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="kg">
@@ -70,6 +70,9 @@
     </Unit>
     <Unit name="rad/s2">
       <BaseUnit s="-2" rad="1"/>
+    </Unit>
+    <Unit name="1">
+      <BaseUnit/>
     </Unit>
   </UnitDefinitions>
   <LogCategories>
@@ -295,7 +298,7 @@
       <Real unit="N.m"/>
     </ScalarVariable>
     <ScalarVariable name="yaw_margin" valueReference="71" description="Share of tau_r_max that the nominal model's sway-yaw moment (m22 - m11) u v may take: the surge speed and the yaw rate the law asks for are bounded to keep it inside (a large value leaves only the actuator limit)" causality="parameter" variability="fixed" initial="exact">
-      <Real start="0.8" min="0.0"/>
+      <Real start="0.8" unit="1" min="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="u_catch" valueReference="72" description="Catch-up margin: the desired surge speed stays below the speed of the reference the law follows (x_dot_ref, y_dot_ref) plus u_catch" causality="parameter" variability="fixed" initial="exact">
       <Real start="1.0" unit="m/s" min="0.0"/>

@@ -27,8 +27,13 @@
 //! 5. the law is a sampled-data controller: the forces are computed from the samples at a
 //!    communication point and held by the master; the integrators and the estimator advance
 //!    over the step exactly ([`Practical::advance`]).
+//! 6. the law never asks for a manoeuvre whose sway-yaw moment tau_r_max cannot hold
+//!    ([`Practical::yaw_authority`]: u_d and r_d bounded), nor for more catch-up than u_catch
+//!    over the reference's speed; and it pursues an uncertain estimate less hard
+//!    ([`Practical::pursuit`]: the integral, the heading gain and the sideslip compensation
+//!    weighed by how well the estimator knows the target's position).
 
-use nalgebra::{Matrix2, Vector2, Vector3};
+use nalgebra::{Vector2, Vector3};
 
 use super::estimator::{Estimator, EstimatorTuning, TargetEstimate};
 use super::bank::{Bank, BankTuning};
@@ -341,43 +346,6 @@ pub struct Practical {
     model: NominalModel,
 }
 
-/// sigma(e) = e / sqrt(1 + |e|^2 / e_0^2) and its Jacobian.
-fn saturation(e: &Vector2<f64>, e_0: f64) -> (Vector2<f64>, Matrix2<f64>) {
-    let n = 1.0 + e.norm_squared() / (e_0 * e_0);
-    let s = n.sqrt();
-    (e / s, Matrix2::identity() / s - e * e.transpose() / (e_0 * e_0 * n * s))
-}
-
-/// x bounded by x_max, smoothly: x itself for |x| <= 0.8 x_max, then a tanh that meets it with
-/// the same slope and tends to x_max; (the value, its slope).
-fn smooth_bound(x: f64, x_max: f64) -> (f64, f64) {
-    let a = 0.8 * x_max;
-    if x.abs() <= a {
-        return (x, 1.0);
-    }
-    let w = x_max - a;
-    let t = ((x.abs() - a) / w).tanh();
-    (x.signum() * (a + w * t), 1.0 - t * t)
-}
-
-/// The weight lambda(|e|) of zeta' = lambda e: 1 for |e| <= e_0 / 2, 0 for |e| >= e_0, and the
-/// smoothstep 1 - 3 s^2 + 2 s^3 (s = 2 |e| / e_0 - 1) between, so that the integral comes in
-/// with a continuous rate (and w', which carries -k_i zeta', stays continuous).
-fn integral_weight(e_norm: f64, e_0: f64) -> f64 {
-    let s = (2.0 * e_norm / e_0 - 1.0).clamp(0.0, 1.0);
-    1.0 - s * s * (3.0 - 2.0 * s)
-}
-
-/// The integrator rate `rate`, or 0 where the actuator is at its limit and the rate would
-/// push the force further into it (conditional integration).
-fn anti_windup(rate: f64, raw: f64, limit: f64) -> f64 {
-    if raw.abs() > limit && rate * raw > 0.0 {
-        0.0
-    } else {
-        rate
-    }
-}
-
 impl Practical {
     pub fn new(gains: PracticalGains, model: NominalModel) -> Result<Self, ControlError> {
         if !gains.is_valid() {
@@ -391,51 +359,6 @@ impl Practical {
 
     pub fn gains(&self) -> &PracticalGains {
         &self.gains
-    }
-
-    /// Not in the paper: lambda = s_0^2 / (s_0^2 + s_p^2) in (0, 1], the weight with which the
-    /// law pursues its estimate: s_p^2 the variance of the estimate's position at its newest
-    /// sample or fix ([`Estimator::position_variance`], [`Bank::position_variance`]), s_0 =
-    /// `sigma_pursuit`. 1 before the first fix. The law uses it low-passed (lambda_f, time
-    /// constant [`PURSUIT_T`]): k_i lambda_f for the integral's gain, k_psi (1 + lambda_f) / 2
-    /// for the heading's and lambda_f beta_f for the sideslip it compensates.
-    pub fn pursuit(&self, state: &PracticalState) -> f64 {
-        let g = &self.gains;
-        let var = if g.fixes { state.bank.position_variance() } else { state.estimator.position_variance() };
-        let s0 = g.sigma_pursuit * g.sigma_pursuit;
-        match var {
-            Some(v) if v.is_finite() && v >= 0.0 => s0 / (s0 + v),
-            _ => 1.0,
-        }
-    }
-
-    /// Not in the paper: the yaw authority. The yaw equation (2) carries the sway-yaw (Munk)
-    /// moment (m11 - m22) u v, which turns the vehicle further into its sideslip where
-    /// m22 > m11 (Table 1: 50 kg, the bare hull directionally unstable): the law cancels it
-    /// through tau_r, and where it outgrows tau_r_max the yaw departs (r runs against r_d with
-    /// tau_r at its limit). With B = yaw_margin tau_r_max and dm = m22 - m11 of the nominal
-    /// model, the law keeps |dm u v| <= B by bounding what drives it:
-    ///
-    /// - the surge speed at the measured sideslip: u_auth = B / (dm |v|);
-    /// - the yaw rate at the measured speed, through the steady sideslip of a turn at r
-    ///   (eq. (2) with v' = 0: d22(v_ss) v_ss = m11 |u| r): the sideslip may reach
-    ///   v_max = B / (dm |u|), so r_auth = d22(v_max) v_max / (m11 |u|).
-    ///
-    /// (u_auth, r_auth); both infinite where dm <= 0 (the moment stabilises) or where the
-    /// nominal model has no sway damping to hold a sideslip with.
-    pub fn yaw_authority(&self, u: f64, v: f64) -> (f64, f64) {
-        let (g, p) = (&self.gains, &self.model);
-        let dm = p.m22() - p.m11();
-        if !(dm > 0.0) {
-            return (f64::INFINITY, f64::INFINITY);
-        }
-        let budget = g.yaw_margin * g.tau_r_max;
-        let u_auth = budget / (dm * v.abs().max(1e-9));
-        let speed = u.abs().max(g.u_min);
-        let v_max = budget / (dm * speed);
-        let d22 = p.d22(v_max);
-        let r_auth = if d22 > 0.0 { d22 * v_max / (p.m11() * speed) } else { f64::INFINITY };
-        (u_auth, r_auth)
     }
 
     /// The constant-acceleration filter with the sample of time `t` used (samples at every
@@ -543,8 +466,7 @@ impl Practical {
         // k_i e_0, and tau_r with it), and not outwards at its bound w_i_max / k_i; w' uses the
         // same rate.
         let bound = if g.k_i > 0.0 { g.w_i_max / g.k_i } else { 0.0 };
-        let outward = state.zeta.norm() >= bound && state.zeta.dot(&e) > 0.0;
-        let zeta_weight = if outward { 0.0 } else { integral_weight(e.norm(), g.e_0) };
+        let zeta_weight = integral_weight(e.norm(), g.e_0) * (1.0 - outward_stop(&state.zeta, &e, bound));
         let zeta_dot = e * zeta_weight;
         // How hard to pursue: lambda_f, lambda = s_0^2 / (s_0^2 + s_p^2) low-passed, s_p the
         // standard deviation of the estimate's position at its newest sample or fix and s_0 =
@@ -665,6 +587,10 @@ impl Practical {
         next
     }
 }
+
+mod authority;
+mod shaping;
+use shaping::{anti_windup, integral_weight, outward_stop, saturation, smooth_bound};
 
 #[cfg(test)]
 mod tests;

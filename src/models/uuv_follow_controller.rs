@@ -102,7 +102,7 @@ variables! {
         r_d_dot = Variable::real("Diagnostic: r_d' as used in tau_r, -k_psi (r - psi_d')").output().unit(RAD_PER_S2).depends_on(INPUTS),
         b_u = Variable::real("Diagnostic: the surge integral compensation b_u").output().unit(N).depends_on(INPUTS),
         b_r = Variable::real("Diagnostic: the yaw integral compensation b_r").output().unit(N_M).depends_on(INPUTS),
-        yaw_margin = Variable::real("Share of tau_r_max that the nominal model's sway-yaw moment (m22 - m11) u v may take: the surge speed and the yaw rate the law asks for are bounded to keep it inside (a large value leaves only the actuator limit)").parameter(PG.yaw_margin).min(0.0),
+        yaw_margin = Variable::real("Share of tau_r_max that the nominal model's sway-yaw moment (m22 - m11) u v may take: the surge speed and the yaw rate the law asks for are bounded to keep it inside (a large value leaves only the actuator limit)").parameter(PG.yaw_margin).unit(ONE).min(0.0),
         u_catch = Variable::real("Catch-up margin: the desired surge speed stays below the speed of the reference the law follows (x_dot_ref, y_dot_ref) plus u_catch").parameter(PG.u_catch).unit(M_PER_S).min(0.0),
         sigma_pursuit = Variable::real("Standard deviation of the estimate's position at which the law pursues it with half its weight: the integral, the heading gain's upper half and the sideslip compensation are weighed by s_0^2 / (s_0^2 + s_p^2)").parameter(PG.sigma_pursuit).unit(M).min(0.0),
     }
