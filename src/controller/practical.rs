@@ -317,7 +317,7 @@ pub struct PracticalSignals {
     pub tau_u_raw: f64,
     pub tau_r_raw: f64,
     /// The weight of zeta' = lambda e at this instant: 1 inside e_0 / 2, 0 outside e_0 or
-    /// at zeta's bound (outwards).
+    /// at zeta's bound (outwards; smoothly from 0.9 of the bound).
     pub zeta_weight: f64,
 }
 
@@ -463,8 +463,8 @@ impl Practical {
         let (sig, dsig) = saturation(&e, g.e_0);
         // zeta integrates inside e_0 (not during a large transient such as the start), with a
         // weight that falls smoothly from 1 at e_0 / 2 to 0 at e_0 (a switch would step w' by
-        // k_i e_0, and tau_r with it), and not outwards at its bound w_i_max / k_i; w' uses the
-        // same rate.
+        // k_i e_0, and tau_r with it), and not outwards at its bound w_i_max / k_i (a stop that
+        // comes in smoothly from 0.9 of the bound, `outward_stop`); w' uses the same rate.
         let bound = if g.k_i > 0.0 { g.w_i_max / g.k_i } else { 0.0 };
         let zeta_weight = integral_weight(e.norm(), g.e_0) * (1.0 - outward_stop(&state.zeta, &e, bound));
         let zeta_dot = e * zeta_weight;

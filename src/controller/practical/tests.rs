@@ -283,3 +283,21 @@ fn the_law_pursues_a_clean_estimate_fully_and_a_noisy_one_less_hard() {
     let s0 = 0.1f64 * 0.1;
     assert!((l_2 - s0 / (s0 + var_2)).abs() < 1e-12);
 }
+
+#[test]
+fn the_integral_stops_at_its_bound_without_a_switch() {
+    let e = Vector2::new(1.0, 0.0);
+    // Inside 0.9 of the bound, or e pointing inwards: no stop; at the bound and outwards: all.
+    assert_eq!(outward_stop(&Vector2::new(7.0, 0.0), &e, 8.0), 0.0);
+    assert_eq!(outward_stop(&Vector2::new(-8.0, 0.0), &e, 8.0), 0.0);
+    assert_eq!(outward_stop(&Vector2::new(8.0, 0.0), &e, 8.0), 1.0);
+    // Continuous: an ulp of zeta or e moves it by next to nothing, across the old switch
+    // (|zeta| = bound, zeta . e = 0) too.
+    for zeta in [Vector2::new(8.0, 0.0), Vector2::new(0.0, 8.0), Vector2::new(7.6, 0.3)] {
+        for de in [Vector2::new(1e-12, 0.0), Vector2::new(0.0, 1e-12)] {
+            let a = outward_stop(&zeta, &Vector2::new(0.0, 1.0), 8.0);
+            let b = outward_stop(&(zeta + de), &(Vector2::new(0.0, 1.0) + de), 8.0);
+            assert!((a - b).abs() < 1e-9, "{zeta} {de}: {a} {b}");
+        }
+    }
+}
