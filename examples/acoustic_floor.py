@@ -1,5 +1,7 @@
-"""A floor under the follower's RMS with acoustic fixes and a bounded yaw rate (docs/uuv-controller.md,
-"The floor").
+"""The cost of taking acoustic fixes' jumps in with a bounded yaw rate, as a floor under the follower's
+RMS for an estimate that is the conditional mean (docs/uuv-controller.md, "No floor": the practical
+law's estimator is not, the cross term of the split below is negative in the closed loop, and the
+follower is measured below this bound).
 
 For an estimate p^ that is the conditional mean of the target's position p given the fixes, and any
 follower position p_v that depends on the fixes only (a causal follower),
@@ -18,8 +20,8 @@ damping at the working point). The least cost of one jump dp across the course, 
     J(dp) = min over r(t) of int_0^inf y(t)^2 dt,   y(0) = -dp, psi(0) = beta(0) = 0,
 
 a bounded least-squares problem once r is held over short steps (scipy's lsq_linear). With one fix per
-second and the jumps independent, E J(dp) per fix is the extra mean square error per second. This is a
-floor, not an estimate: it gives every jump the whole yaw budget R (in the figure of eq. (41) the target's
+second and the jumps independent, E J(dp) per fix is the extra mean square error per second. Under the
+conditional-mean assumption this is a floor, not an estimate: it gives every jump the whole yaw budget R (in the figure of eq. (41) the target's
 own turn takes up to 0.12 rad/s of 0.2), ignores the along-track part and the velocity jumps, and lets
 the follower start each jump on the estimate at rest.
 
