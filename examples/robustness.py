@@ -522,6 +522,20 @@ def docs_block(result: dict, command: str, workers: str, total_wall: float) -> s
     return "\n".join(lines)
 
 
+def workers_line(client, scheduler: str | None) -> str:
+    """The campaign's workers, as the docs and the summary lines name them."""
+    where = f" at {scheduler}" if scheduler else " (LocalCluster, 1 thread each)"
+    return f"{len(client.scheduler_info()['workers'])} dask workers" + where
+
+
+def docs_command(script: str, argv) -> str:
+    """The command line a generated page quotes: this Python (relative to the repository where it
+    lies in it) running examples/`script` with the arguments given."""
+    python = pathlib.Path(sys.executable)
+    python = python.relative_to(REPO) if python.is_relative_to(REPO) else python.name
+    return f"{python} examples/{script} {' '.join(argv if argv is not None else sys.argv[1:])}".strip()
+
+
 def write_docs(block: str, figures, doc: pathlib.Path = DOC, markers=MARKERS) -> None:
     """Replaces the generated block of `doc` (from markers[0] to markers[1]) and copies the
     figures beside it, to docs/figures/."""
@@ -575,7 +589,7 @@ def main(argv=None) -> int:
     cosim, dist = snapshot(build_cosim(), a.dist, out)
     client = start_client(a.scheduler)
     try:
-        workers = f"{len(client.scheduler_info()['workers'])} dask workers" + (f" at {a.scheduler}" if a.scheduler else " (LocalCluster, 1 thread each)")
+        workers = workers_line(client, a.scheduler)
         if a.upload:
             upload(client, cosim, dist)
         if a.compare_h_max:
@@ -595,10 +609,7 @@ def main(argv=None) -> int:
     print(table(result))
     print(f"{workers}; total wall time {total:.1f} s; {cpu_line(result)}; figures {', '.join(map(str, figures))}")
     if a.write_docs:
-        python = pathlib.Path(sys.executable)
-        python = python.relative_to(REPO) if python.is_relative_to(REPO) else python.name
-        command = f"{python} examples/robustness.py " + " ".join(argv if argv is not None else sys.argv[1:])
-        write_docs(docs_block(result, command.strip(), workers, total), figures)
+        write_docs(docs_block(result, docs_command("robustness.py", argv), workers, total), figures)
     return 0
 
 

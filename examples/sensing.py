@@ -243,7 +243,7 @@ def main(argv=None) -> int:
     guids = {m: robustness.model_description(dist, m).guid for m in robustness.FMUS}
     client = robustness.start_client(a.scheduler)
     try:
-        workers = f"{len(client.scheduler_info()['workers'])} dask workers" + (f" at {a.scheduler}" if a.scheduler else " (LocalCluster, 1 thread each)")
+        workers = robustness.workers_line(client, a.scheduler)
         if a.upload:
             robustness.upload(client, cosim, dist)
         t0 = time.perf_counter()
@@ -257,10 +257,7 @@ def main(argv=None) -> int:
     summary = summary_line(runs, agg, wall, workers)
     print(summary)
     if a.write_docs:
-        python = pathlib.Path(sys.executable)
-        python = python.relative_to(REPO) if python.is_relative_to(REPO) else python.name
-        command = f"{python} examples/sensing.py " + " ".join(argv if argv is not None else sys.argv[1:])
-        robustness.write_docs(docs_block(runs, agg, command.strip(), workers, wall, summary, seeds, guids), figures, DOC, MARKERS)
+        robustness.write_docs(docs_block(runs, agg, robustness.docs_command("sensing.py", argv), workers, wall, summary, seeds, guids), figures, DOC, MARKERS)
     return 0
 
 

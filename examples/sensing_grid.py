@@ -284,7 +284,7 @@ def main(argv=None) -> int:
     g = grid(a.quick)
     client = robustness.start_client(a.scheduler)
     try:
-        workers = f"{len(client.scheduler_info()['workers'])} dask workers" + (f" at {a.scheduler}" if a.scheduler else " (LocalCluster, 1 thread each)")
+        workers = robustness.workers_line(client, a.scheduler)
         if a.upload:
             robustness.upload(client, cosim, dist)
         t0 = time.perf_counter()
@@ -298,10 +298,7 @@ def main(argv=None) -> int:
     print(table(runs))
     print(summary)
     if a.write_docs:
-        python = pathlib.Path(sys.executable)
-        python = python.relative_to(REPO) if python.is_relative_to(REPO) else python.name
-        command = f"{python} examples/sensing_grid.py " + " ".join(argv if argv is not None else sys.argv[1:])
-        robustness.write_docs(docs_block(runs, command.strip(), workers, wall, summary, guids), [figure], DOC, MARKERS)
+        robustness.write_docs(docs_block(runs, robustness.docs_command("sensing_grid.py", argv), workers, wall, summary, guids), [figure], DOC, MARKERS)
     return 0
 
 
